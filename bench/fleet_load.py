@@ -57,7 +57,6 @@ from onboard.histograms import lateral_valid_cells
 
 __all__: list[str] = []
 
-KEEPALIVE = int(os.environ.get("KA", "16"))
 LOADS = ("fz_front_n", "fz_rear_n", "fx_front_n", "fy_front_n")
 
 
@@ -101,7 +100,7 @@ def throwaway_database(kind: str, pg_url: str | None) -> Iterator[str]:
 
 
 @contextmanager
-def server(url: str, workers: int) -> Iterator[str]:
+def server(url: str, workers: int) -> Iterator[tuple[str, int]]:
     port = free_port()
     # only the fleet command group: the bench must not depend on other groups' state
     code = ("import sys, motoprofile.cli as c; c._GROUPS = ('fleet.cli',); "
@@ -120,7 +119,7 @@ def server(url: str, workers: int) -> Iterator[str]:
                 time.sleep(0.1)
         else:
             raise SystemExit("the server did not start")
-        yield base
+        yield base, proc.pid
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=60)
@@ -142,44 +141,153 @@ def bodies(n: int, n_templates: int = 8) -> list[bytes]:
     return out
 
 
-async def post_many(base: str, token: str, payload: list[bytes], clients: int) -> list[float]:
+def _server_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) of the server process and its workers so far."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        # fields[2] is the process group: the server runs in its own session
+        if int(fields[2]) == pid or int(entry) == pid:
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
+class RawClient:
+    """A minimal HTTP/1.1 keep-alive client on asyncio streams: prebuilt request bytes,
+    responses read by Content-Length. Costs far less CPU than a full client library, so
+    the figures are the server's, not the load generator's (it shares the 2 cores)."""
+
+    def __init__(self, host: str, port: int, token: str) -> None:
+        self.host, self.port = host, port
+        self.head = (f"POST /v1/logs HTTP/1.1\r\nHost: {host}:{port}\r\n"
+                     f"Authorization: Bearer {token}\r\nContent-Type: application/json\r\n"
+                     "Content-Length: ").encode()
+        self.reader: asyncio.StreamReader | None = None
+        self.writer: asyncio.StreamWriter | None = None
+
+    async def post(self, body: bytes) -> int:
+        if self.writer is None:
+            self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
+        assert self.reader is not None
+        self.writer.write(self.head + str(len(body)).encode() + b"\r\n\r\n" + body)
+        await self.writer.drain()
+        status_line = await self.reader.readline()
+        length = 0
+        while True:
+            line = await self.reader.readline()
+            if line in (b"\r\n", b""):
+                break
+            name, _, value = line.partition(b":")
+            if name.strip().lower() == b"content-length":
+                length = int(value)
+        await self.reader.readexactly(length)
+        return int(status_line.split()[1])
+
+    async def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+
+def _split(base: str) -> tuple[str, int]:
+    host, port = base.removeprefix("http://").split(":")
+    return host, int(port)
+
+
+async def post_closed_loop(base: str, token: str, payload: list[bytes],
+                           clients: int) -> list[float]:
+    """``clients`` connections, each posting the next log as soon as its last is answered."""
     latencies: list[float] = []
     queue: asyncio.Queue[bytes] = asyncio.Queue()
     for b in payload:
         queue.put_nowait(b)
-    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=KEEPALIVE)
-    async with httpx.AsyncClient(base_url=base, timeout=60, limits=limits, headers={
-            "Authorization": f"Bearer {token}", "Content-Type": "application/json"}) as c:
+    host, port = _split(base)
 
-        async def worker() -> None:
+    async def worker() -> None:
+        c = RawClient(host, port, token)
+        try:
             while not queue.empty():
                 b = queue.get_nowait()
                 t0 = time.perf_counter()
-                r = await c.post("/v1/logs", content=b)
+                status = await c.post(b)
                 latencies.append(time.perf_counter() - t0)
-                if r.status_code != 201:
-                    raise SystemExit(f"unexpected answer {r.status_code}: {r.text[:300]}")
+                if status != 201:
+                    raise SystemExit(f"unexpected answer {status}")
+        finally:
+            await c.close()
 
-        await asyncio.gather(*(worker() for _ in range(clients)))
+    await asyncio.gather(*(worker() for _ in range(clients)))
     return latencies
 
 
-def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, workers: int) -> None:
-    payload = bodies(n_logs + clients)
+async def post_open_loop(base: str, token: str, payload: list[bytes],
+                         rate: float) -> list[float]:
+    """Logs arrive at ``rate`` per second (Poisson, like independent vehicles), each on
+    a free connection; latency counts from the arrival, so a server that falls behind
+    shows it (no coordinated omission)."""
+    host, port = _split(base)
+    idle: list[RawClient] = []
+    latencies: list[float] = []
+    rng = np.random.default_rng(7)
+    arrivals = np.cumsum(rng.exponential(1.0 / rate, len(payload)))
+    start = time.perf_counter() + 0.05
+
+    async def one(b: bytes, due: float) -> None:
+        c = idle.pop() if idle else RawClient(host, port, token)
+        status = await c.post(b)
+        latencies.append(time.perf_counter() - due)
+        idle.append(c)
+        if status != 201:
+            raise SystemExit(f"unexpected answer {status}")
+
+    tasks = []
+    for b, t in zip(payload, arrivals, strict=True):
+        due = start + float(t)
+        delay = due - time.perf_counter()
+        if delay > 0:
+            await asyncio.sleep(delay)
+        tasks.append(asyncio.create_task(one(b, due)))
+    await asyncio.gather(*tasks)
+    for c in idle:
+        await c.close()
+    return latencies
+
+
+def _report(kind: str, how: str, n: int, wall: float, lat: list[float], gen_cpu: float,
+            server_cpu: float) -> None:
+    q = statistics.quantiles(lat, n=100)
+    print(f"ingest {kind:<10} {how}: {n} logs in {wall:.1f} s = {n / wall:.1f} logs/s; "
+          f"latency p50 {q[49] * 1e3:.0f} ms, p99 {q[98] * 1e3:.0f} ms; server CPU "
+          f"{server_cpu / n * 1e3:.1f} ms/log; load generator {gen_cpu / wall * 100:.0f} % "
+          "of one core")
+
+
+def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, workers: int,
+                 rate: float | None) -> None:
+    payload = bodies(2 * n_logs + clients)
     with throwaway_database(kind, pg_url) as url:
         db = Database(Settings(database_url=url))
         token = create_token(db, "admin").token
         db.dispose()
-        with server(url, workers) as base:
-            asyncio.run(post_many(base, token, payload[:clients], clients))  # warm-up
-            t0, c0 = time.perf_counter(), time.process_time()
-            lat = asyncio.run(post_many(base, token, payload[clients:], clients))
-            wall, gen_cpu = time.perf_counter() - t0, time.process_time() - c0
-    q = statistics.quantiles(lat, n=100)
-    print(f"ingest {kind:<10} workers={workers} clients={clients}: {n_logs} one-hour logs "
-          f"({len(payload[0]) / 1e3:.0f} kB each) in {wall:.1f} s = {n_logs / wall:.1f} logs/s; "
-          f"latency p50 {q[49] * 1e3:.0f} ms, p99 {q[98] * 1e3:.0f} ms; load generator used "
-          f"{gen_cpu / wall * 100:.0f} % of one core")
+        with server(url, workers) as (base, pid):
+            asyncio.run(post_closed_loop(base, token, payload[:clients], clients))  # warm-up
+            runs = [(f"workers={workers} closed loop, {clients} in flight",
+                     lambda b: post_closed_loop(base, token, b, clients))]
+            if rate:
+                runs.append((f"workers={workers} open loop at {rate:g} logs/s (Poisson)",
+                             lambda b: post_open_loop(base, token, b, rate)))
+            for k, (how, run) in enumerate(runs):
+                chunk = payload[clients + k * n_logs:clients + (k + 1) * n_logs]
+                t0, c0, s0 = time.perf_counter(), time.process_time(), _server_cpu_s(pid)
+                lat = asyncio.run(run(chunk))
+                wall, gen_cpu = time.perf_counter() - t0, time.process_time() - c0
+                _report(kind, how, n_logs, wall, lat, gen_cpu, _server_cpu_s(pid) - s0)
 
 
 def matrices() -> list[DamageMatrix]:
@@ -266,7 +374,7 @@ def bench_ranking(kind: str, pg_url: str | None, n: int) -> None:
         full = time.perf_counter() - full
         token = create_token(db, "analyst").token
         db.dispose()
-        with server(url, 1) as base:
+        with server(url, 1) as (base, _):
             params: list[tuple[str, str | int | float | bool | None]] = [
                 ("load", x) for x in LOADS]
             params.append(("limit", 10))
@@ -291,7 +399,11 @@ def main() -> int:
     p.add_argument("--part", choices=["ingest", "ranking", "all"], default="all")
     p.add_argument("--database", choices=["sqlite", "postgresql", "both"], default="both")
     p.add_argument("--logs", type=int, default=600, help="logs to post per database")
-    p.add_argument("--clients", type=int, default=16, help="requests in flight")
+    p.add_argument("--clients", type=int, default=16,
+                   help="requests in flight in the closed-loop run")
+    p.add_argument("--rate", type=float,
+                   help="also post at this arrival rate, logs/s (default: 50 on SQLite, "
+                        "100 on PostgreSQL, the issue's goals)")
     p.add_argument("--customers", type=int, default=1_000_000)
     p.add_argument("--sqlite-workers", type=int, default=2)
     p.add_argument("--postgres-workers", type=int, default=2)
@@ -307,7 +419,8 @@ def main() -> int:
     for kind in kinds:
         workers = args.sqlite_workers if kind == "sqlite" else args.postgres_workers
         if args.part in ("ingest", "all"):
-            bench_ingest(kind, pg_url, args.logs, args.clients, workers)
+            rate = args.rate or (50.0 if kind == "sqlite" else 100.0)
+            bench_ingest(kind, pg_url, args.logs, args.clients, workers, rate)
         if args.part in ("ranking", "all"):
             bench_ranking(kind, pg_url, args.customers)
     return 0

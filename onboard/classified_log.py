@@ -27,8 +27,10 @@ Imports the standard library, numpy, :mod:`onboard.errors`,
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
+import operator
 import os
 import re
 import uuid
@@ -501,7 +503,7 @@ def validate_classified_log(d: Any) -> list[str]:
         ):
             add(f"{key}: must be an object of reason -> non-negative whole count")
     duration = d["duration_s"] if _num(d.get("duration_s")) else None
-    records_ok = _validate_seconds(d.get("seconds"), duration, add) if "seconds" in d else False
+    cols = _validate_seconds(d.get("seconds"), duration, add) if "seconds" in d else None
     if "curves" in d:
         _validate_curves(d["curves"], duration, add)
     hists_ok = False
@@ -517,72 +519,109 @@ def validate_classified_log(d: Any) -> list[str]:
                 else:
                     problems.extend(validate_histogram_json(h[kind], kind, f"histograms.{kind}"))
             hists_ok = len(problems) == n_before
-    if records_ok:
-        recs = d["seconds"]
+    if cols is not None:
         if isinstance(d.get("unclassified_seconds"), Mapping):
-            tally = dict(Counter(r["reason"] for r in recs if r.get("class") is None))
+            tally = cols.unclassified
             if dict(d["unclassified_seconds"]) != tally:
                 add(f"unclassified_seconds: {dict(d['unclassified_seconds'])} does not match the "
                     f"per-second records, which give {tally}")
         if _num(d.get("distance_m")):
-            total = math.fsum(r["distance_m"] for r in recs)
+            total = math.fsum(cols.distance_m)
             if total > d["distance_m"] * (1 + 1e-6) + 1e-6:
                 add(f"distance_m: {d['distance_m']} is less than the {total} m of the "
                     "per-second records")
         if hists_ok:
-            _check_histograms_match(d["histograms"], recs, add)
+            _check_histograms_match(d["histograms"], cols, add)
     return problems
 
 
 _NUMBER_TYPES = frozenset({int, float})
+_NUMBER_OR_NONE = _NUMBER_TYPES | {type(None)}
+_RECORD_KEYS = tuple(map(operator.itemgetter,
+                         ("t_s", "distance_m", "speed_mps", "class", "reason")))
+_CURVATURE_KEY = operator.itemgetter("curvature_1pm")
+_CLASS_INDEX: dict[str | None, int] = {None: -1, **{c: i for i, c in enumerate(ROAD_CLASSES)}}
 
 
-def _seconds_ok_fast(recs: list[Any], duration: float | None) -> bool:
-    """True when every record is valid, checked column-wise (no messages).
+@dataclass(frozen=True)
+class _Columns:
+    """The per-second records column by column, extracted once for every check."""
 
-    The common case of a one-hour log (3,600 records) costs a few hundred
-    microseconds this way; only when it says no does the record-by-record
-    check below run, to say exactly what is wrong.
+    t_s: np.ndarray
+    distance_m: np.ndarray
+    speed_mps: np.ndarray  # NaN where null
+    class_index: np.ndarray  # -1 where null
+    curvature_1pm: np.ndarray  # NaN where null
+    unclassified: dict[str, int]  # reason -> seconds
+
+
+def _floats(col: tuple[Any, ...]) -> np.ndarray:
+    """Numbers or None (types already checked) as float64 with NaN for None."""
+    if None not in col:
+        return np.array(col, dtype=float)
+    return np.array([math.nan if x is None else x for x in col], dtype=float)
+
+
+def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
+    """The records as columns when every record is valid, else None (no messages).
+
+    The common case of a one-hour log (3,600 records) costs about a millisecond this
+    way; only when it says no does the record-by-record check below run, to say
+    exactly what is wrong.
     """
-    try:
-        t = [r["t_s"] for r in recs]
-        dist = [r["distance_m"] for r in recs]
-        speed = [r["speed_mps"] for r in recs]
-        klass = [r["class"] for r in recs]
-        why = [r["reason"] for r in recs]
-        curv = [r.get("curvature_1pm") for r in recs]
+    if not recs:
+        empty = np.zeros(0)
+        return _Columns(empty, empty, empty, np.zeros(0, dtype=int), empty, {})
+    try:  # column by column: a third of the time of transposing rows
+        t, dist, speed, klass, why = (tuple(map(key, recs)) for key in _RECORD_KEYS)
+        try:  # curvature_1pm is optional, but every log motoprofile writes has it
+            curv = tuple(map(_CURVATURE_KEY, recs))
+        except KeyError:
+            curv = tuple(r.get("curvature_1pm") for r in recs)
     except (TypeError, KeyError, AttributeError):
-        return False
-    if not (set(map(type, t)) <= _NUMBER_TYPES and set(map(type, dist)) <= _NUMBER_TYPES):
-        return False
-    for col in (speed, curv):
-        if not set(map(type, col)) <= _NUMBER_TYPES | {type(None)}:
-            return False
-    ta, da = np.asarray(t, dtype=float), np.asarray(dist, dtype=float)
-    if ta.size and not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
-        return False
-    if duration is not None and ta.size and ta[-1] + 1.0 > duration + _TOL_S:
-        return False
+        return None
+    if not (set(map(type, t)) <= _NUMBER_TYPES and set(map(type, dist)) <= _NUMBER_TYPES
+            and set(map(type, speed)) <= _NUMBER_OR_NONE
+            and set(map(type, curv)) <= _NUMBER_OR_NONE):
+        return None
+    kinds = set(klass)
+    if not kinds <= _CLASS_INDEX.keys():
+        return None
+    ta, da = np.array(t, dtype=float), np.array(dist, dtype=float)
+    if not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
+        return None
+    if duration is not None and ta[-1] + 1.0 > duration + _TOL_S:
+        return None
     if not (np.all(np.isfinite(da)) and np.all(da >= 0)):
-        return False
-    for col in (speed, curv):
-        xs = np.asarray([x for x in col if x is not None], dtype=float)
-        if not (np.all(np.isfinite(xs)) and np.all(xs >= 0)):
-            return False
-    if not set(klass) <= set(ROAD_CLASSES) | {None}:
-        return False
-    reasons = {w for k, w in zip(klass, why, strict=True) if k is None}
-    if any(not (isinstance(w, str) and _REASON_RE.match(w)) for w in reasons):
-        return False
-    return not any(k is not None and w is not None for k, w in zip(klass, why, strict=True))
+        return None
+    sa, ca = _floats(speed), _floats(curv)
+    for col, xs in ((speed, sa), (curv, ca)):
+        # NaN only where the record says null: a NaN number is as invalid as inf
+        if (np.isinf(xs).any() or (xs < 0).any()
+                or int(np.count_nonzero(np.isnan(xs))) != col.count(None)):
+            return None
+    index = np.fromiter(map(_CLASS_INDEX.__getitem__, klass), dtype=int, count=len(klass))
+    # a reason exactly where there is no class
+    no_reason = np.fromiter(map(operator.is_, why, itertools.repeat(None)), dtype=bool,
+                            count=len(why))
+    if not np.array_equal(no_reason, index >= 0):
+        return None
+    unclassified: Counter[str] = Counter()
+    if None in kinds:
+        unclassified.update(why[i] for i in np.flatnonzero(index < 0).tolist())
+        if any(not (isinstance(w, str) and _REASON_RE.match(w)) for w in unclassified):
+            return None
+    return _Columns(ta, da, sa, index, ca, dict(unclassified))
 
 
-def _validate_seconds(recs: Any, duration: float | None, add: Any) -> bool:
+def _validate_seconds(recs: Any, duration: float | None, add: Any) -> _Columns | None:
+    """The records' columns if they are valid, else None with every problem added."""
     if not isinstance(recs, list):
         add("seconds: must be a list of per-second records")
-        return False
-    if _seconds_ok_fast(recs, duration):
-        return True
+        return None
+    cols = _columns(recs, duration)
+    if cols is not None:
+        return cols
     bad: list[str] = []
     prev_t = -math.inf
     for i, r in enumerate(recs):
@@ -621,7 +660,12 @@ def _validate_seconds(recs: Any, duration: float | None, add: Any) -> bool:
             )
     for msg in bad:
         add(msg)
-    return not bad
+    if bad:
+        return None
+    cols = _columns(recs, duration)
+    if cols is None:  # pragma: no cover - the record-by-record check is the stricter one
+        add("seconds: invalid records")
+    return cols
 
 
 def _validate_curves(curves: Any, duration: float | None, add: Any) -> None:
@@ -658,14 +702,9 @@ def _validate_curves(curves: Any, duration: float | None, add: Any) -> None:
             add(f"{p}.max_lean_rad: must be below pi/2 (radians), got {c['max_lean_rad']}")
 
 
-def _check_histograms_match(h: Mapping[str, Any], recs: list[Any], add: Any) -> None:
-    letter = {c: i for i, c in enumerate(ROAD_CLASSES)}
-    expected = _histograms(
-        np.array([math.nan if r["speed_mps"] is None else r["speed_mps"] for r in recs], float),
-        np.array([r["distance_m"] for r in recs], dtype=float),
-        np.array([-1 if r["class"] is None else letter[r["class"]] for r in recs], dtype=int),
-        np.array([math.nan if r.get("curvature_1pm") is None else r["curvature_1pm"]
-                  for r in recs], dtype=float))
+def _check_histograms_match(h: Mapping[str, Any], cols: _Columns, add: Any) -> None:
+    expected = _histograms(cols.speed_mps, cols.distance_m, cols.class_index,
+                           cols.curvature_1pm)
     for kind in ("vertical", "lateral"):
         want: HistogramTable = getattr(expected, kind)
         got = h[kind]

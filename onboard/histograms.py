@@ -35,6 +35,7 @@ Imports numpy, the standard library and :mod:`onboard.errors` only.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -299,12 +300,31 @@ def validate_histogram_json(d: Any, kind: str, where: str = "") -> list[str]:
     return problems
 
 
+_NUMBER_TYPES = frozenset({int, float})
+
+
+def _matrix_ok_fast(m: list[Any], whole: bool) -> bool:
+    """True when every row has the right length and every cell is a non-negative finite
+    number (whole when ``whole``), checked with numpy; the cell-by-cell loop names the
+    first problem when this says no."""
+    if any(len(r) != _N_SPEED for r in m):
+        return False
+    if not set(map(type, itertools.chain.from_iterable(m))) <= _NUMBER_TYPES:
+        return False
+    a = np.array(m, dtype=float)
+    if not (np.all(np.isfinite(a)) and np.all(a >= 0)):
+        return False
+    return not whole or bool(np.all(a == np.floor(a)))
+
+
 def _check_matrix(
     m: Any, name: str, n_rows: int, ok: Any, p: str, problems: list[str]
 ) -> bool:
     if not (isinstance(m, list) and len(m) == n_rows and all(isinstance(r, list) for r in m)):
         problems.append(f"{p}{name}: must be a list of {n_rows} rows of {_N_SPEED} numbers")
         return False
+    if _matrix_ok_fast(m, whole=name == "counts"):
+        return True
     good = True
     for i, r in enumerate(m):
         if len(r) != _N_SPEED:

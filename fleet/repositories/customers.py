@@ -5,35 +5,47 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import Table, func, select, update
+from sqlalchemy import Table, bindparam, func, select, update
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from fleet.db.models import ChangeCounterRow, CustomerRow
-from fleet.repositories._dialect import insert_ignore
 
 __all__ = ["RankingRows", "by_vehicle", "count", "list_page", "lock_or_create",
            "next_change_seq", "ranking_rows", "save_aggregate"]
 
 _T: Table = CustomerRow.__table__  # type: ignore[assignment]
 
+# The ingest path's statements are built once: SQLAlchemy then only looks up their
+# compiled form (statement construction was a third of the database time of a post).
+_NEW_CUSTOMER = {"logs": 0, "records": 0, "duration_s": 0.0, "distance_m": 0.0, "cells": b"",
+                 "vertical_above_top_speed_s": 0, "lateral_above_top_speed_s": 0,
+                 "change_seq": 0}
+_CREATE = {"sqlite": sqlite.insert(_T).on_conflict_do_nothing(),
+           "postgresql": postgresql.insert(_T).on_conflict_do_nothing()}
+_SELECT = select(_T).where(_T.c.vehicle_id == bindparam("b_vehicle_id"))
+_SELECT_FOR_UPDATE = _SELECT.with_for_update()
+_SAVE = update(_T).where(_T.c.id == bindparam("b_id"))
+_C: Table = ChangeCounterRow.__table__  # type: ignore[assignment]
+_NEXT_SEQ = update(_C).where(_C.c.id == 1).values(seq=_C.c.seq + 1).returning(_C.c.seq)
 
-def lock_or_create(s: Session, vehicle_id: str) -> CustomerRow:
-    """The customer row of ``vehicle_id``, created if new, locked for this transaction.
+
+def lock_or_create(s: Session, vehicle_id: str) -> Any:
+    """The customer row of ``vehicle_id`` (columns as attributes), created if new,
+    locked for this transaction.
 
     PostgreSQL: ``SELECT ... FOR UPDATE``; SQLite: the writer's ``BEGIN
     IMMEDIATE`` already holds the database's write lock.
     """
-    insert_ignore(s, _T, {"vehicle_id": vehicle_id, "logs": 0, "records": 0, "duration_s": 0.0,
-                          "distance_m": 0.0, "cells": b"", "vertical_above_top_speed_s": 0,
-                          "lateral_above_top_speed_s": 0, "change_seq": 0})
-    stmt = select(CustomerRow).where(CustomerRow.vehicle_id == vehicle_id)
-    if s.get_bind().dialect.name == "postgresql":
-        stmt = stmt.with_for_update()
-    return s.scalars(stmt.execution_options(populate_existing=True)).one()
+    dialect = s.get_bind().dialect.name
+    s.execute(_CREATE[dialect], {"vehicle_id": vehicle_id, **_NEW_CUSTOMER})
+    stmt = _SELECT_FOR_UPDATE if dialect == "postgresql" else _SELECT
+    return s.execute(stmt, {"b_vehicle_id": vehicle_id}).one()
 
 
 def save_aggregate(s: Session, customer_id: int, values: dict[str, Any]) -> None:
-    s.execute(update(CustomerRow).where(CustomerRow.id == customer_id).values(**values))
+    """Set the columns named in ``values`` of customer ``customer_id``."""
+    s.execute(_SAVE, {"b_id": customer_id, **values})
 
 
 def by_vehicle(s: Session, vehicle_id: str) -> CustomerRow | None:
@@ -55,10 +67,7 @@ def list_page(s: Session, limit: int, after: str | None) -> list[CustomerRow]:
 def next_change_seq(s: Session) -> int:
     """Take the next change sequence number; call it last before commit (it locks the
     counter row until then, so numbers are handed out in commit order)."""
-    row = s.execute(update(ChangeCounterRow).where(ChangeCounterRow.id == 1)
-                    .values(seq=ChangeCounterRow.seq + 1)
-                    .returning(ChangeCounterRow.seq)).one()
-    return int(row[0])
+    return int(s.execute(_NEXT_SEQ).one()[0])
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import Table, bindparam, func, select
+from sqlalchemy import insert as sql_insert
 from sqlalchemy.orm import Session
 
 from fleet.db.models import LogRow
@@ -12,18 +14,26 @@ from fleet.db.models import LogRow
 __all__ = ["by_log_id", "count", "documents_of_customer", "insert"]
 
 
-def by_log_id(s: Session, log_id: str) -> LogRow | None:
-    return s.scalars(select(LogRow).where(LogRow.log_id == log_id)).first()
+_T: Table = LogRow.__table__  # type: ignore[assignment]
+# built once (see fleet.repositories.customers)
+_BY_LOG_ID = select(_T.c.id, _T.c.body_sha256, _T.c.document).where(
+    _T.c.log_id == bindparam("b_log_id"))
+_INSERT = sql_insert(_T)
+
+
+def by_log_id(s: Session, log_id: str) -> Any:
+    """The stored log ``log_id``: its ``id``, ``body_sha256`` and ``document``; or None."""
+    return s.execute(_BY_LOG_ID, {"b_log_id": log_id}).first()
 
 
 def insert(s: Session, *, log_id: str, customer_id: int, start_time: datetime,
            duration_s: float, distance_m: float, records: int, curves: int, body_sha256: str,
            document: bytes, received_at: datetime) -> None:
-    """Insert one log; a duplicate ``log_id`` raises IntegrityError at flush."""
-    s.add(LogRow(log_id=log_id, customer_id=customer_id, start_time=start_time,
-                 duration_s=duration_s, distance_m=distance_m, records=records, curves=curves,
-                 body_sha256=body_sha256, document=document, received_at=received_at))
-    s.flush()
+    """Insert one log; a duplicate ``log_id`` raises IntegrityError."""
+    s.execute(_INSERT, {"log_id": log_id, "customer_id": customer_id, "start_time": start_time,
+                        "duration_s": duration_s, "distance_m": distance_m, "records": records,
+                        "curves": curves, "body_sha256": body_sha256, "document": document,
+                        "received_at": received_at})
 
 
 def documents_of_customer(s: Session, customer_id: int) -> list[bytes]:
