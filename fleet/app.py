@@ -18,7 +18,7 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
-from fleet.api import customers, health, logs, matrices, ranking, tokens
+from fleet.api import customers, dashboard, health, logs, matrices, ranking, tokens
 from fleet.api.deps import FleetState
 from fleet.api.errors import install
 from fleet.api.middleware import BodyLimit, RequestMetrics
@@ -55,7 +55,7 @@ def create_app(settings: Settings) -> FastAPI:
     app = FastAPI(title="motoprofile fleet", version=__version__, description=DESCRIPTION,
                   lifespan=lifespan, debug=False)
     app.state.fleet = state
-    for module in (logs, matrices, customers, ranking, tokens, health):
+    for module in (logs, matrices, customers, ranking, tokens, health, dashboard):
         app.include_router(module.router)
     install(app)
     generate = app.openapi
