@@ -49,6 +49,8 @@ def create_app(settings: Settings) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        if settings.warm_ranking:
+            state.warm_ranking_in_background()
         yield
         state.close()
 

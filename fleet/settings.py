@@ -22,6 +22,11 @@
                                        lock (default 30 s)
 ``MOTOPROFILE_SQLITE_SYNCHRONOUS``     ``FULL`` (default: a confirmed log
                                        survives a power cut) or ``NORMAL``
+``MOTOPROFILE_WARM_RANKING``           ``1`` (default for ``fleet serve``): each
+                                       worker scores every customer in the
+                                       background when it starts and after a
+                                       new matrix, so rankings answer from the
+                                       cache; ``0`` waits for the first ranking
 =====================================  ==========================================
 
 The rate limit is kept per worker process, so with N workers a token may
@@ -73,6 +78,7 @@ class Settings:
     db_pool_size: int = 10
     sqlite_busy_timeout_s: float = 30.0
     sqlite_synchronous: str = "FULL"
+    warm_ranking: bool = False
 
     def __post_init__(self) -> None:
         if self.upload_max_bytes < 1024:
@@ -114,4 +120,5 @@ class Settings:
             db_pool_size=int(number("DB_POOL_SIZE", "10", int)),
             sqlite_busy_timeout_s=number("SQLITE_BUSY_TIMEOUT_S", "30"),
             sqlite_synchronous=get("SQLITE_SYNCHRONOUS", "FULL").upper(),
+            warm_ranking=get("WARM_RANKING", "1").lower() in ("1", "true", "yes", "on"),
         )

@@ -11,7 +11,9 @@ Imports FastAPI and :mod:`fleet`.
 
 from __future__ import annotations
 
+import logging
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Annotated
 
@@ -21,6 +23,7 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from fleet.db.engine import Database
 from fleet.metrics import Metrics
 from fleet.services.auth import Principal, RateLimiter, authenticate
+from fleet.services.ranking import warm_cache
 from fleet.settings import Settings
 
 __all__ = [
@@ -35,6 +38,8 @@ __all__ = [
     "get_principal",
     "state_of",
 ]
+
+_log = logging.getLogger("fleet")
 
 
 @dataclass
@@ -53,6 +58,25 @@ class FleetState:
                 self._database = Database(self.settings)
             return self._database
 
+    def warm_ranking_in_background(self, db: Database | None = None) -> threading.Thread:
+        """Fill the ranking cache of ``db`` (default: the configured database) in a daemon
+        thread (see :func:`warm_cache`); a ranking asked for meanwhile waits for it
+        instead of reading everyone a second time."""
+
+        def warm() -> None:
+            started = time.perf_counter()
+            try:
+                n = warm_cache(db or self.database())
+            except Exception as exc:  # the service runs on; the first ranking reads then
+                _log.warning("ranking cache not warmed: %s", exc)
+                return
+            _log.info("ranking cache warm: %d customers in %.1f s", n,
+                      time.perf_counter() - started)
+
+        thread = threading.Thread(target=warm, name="warm-ranking", daemon=True)
+        thread.start()
+        return thread
+
     def close(self) -> None:
         with self._lock:
             if self._database is not None:
@@ -65,16 +89,18 @@ def state_of(request: Request) -> FleetState:
     return state
 
 
-def get_database(request: Request) -> Database:
+# These three are ``async`` although they do not await: FastAPI runs a plain ``def``
+# dependency in its thread pool, a hop that cost more than the lookup on every request.
+async def get_database(request: Request) -> Database:
     """The configured database (opened on first use)."""
     return state_of(request).database()
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return state_of(request).settings
 
 
-def get_metrics(request: Request) -> Metrics:
+async def get_metrics(request: Request) -> Metrics:
     return state_of(request).metrics
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Query
+from fastapi import APIRouter, Path, Query, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.responses import JSONResponse
 
 from fleet.api._responses import errors
-from fleet.api.deps import AdminDep, DatabaseDep, ReaderDep
+from fleet.api.deps import AdminDep, DatabaseDep, ReaderDep, state_of
 from fleet.api.schemas import DamageMatrixCreate, DamageMatrixListPublic, DamageMatrixPublic
 from fleet.services.matrices import StoredMatrix, get_matrix, list_matrices, put_matrix
 from onboard.damage_matrix import to_json_dict
@@ -35,9 +35,12 @@ def _public(m: StoredMatrix) -> DamageMatrixPublic:
     responses={200: {"model": DamageMatrixPublic, "description": "unchanged"},
                **errors(403, 409, 413, 422)},
 )
-def put(load: LoadPath, body: DamageMatrixCreate, _: AdminDep,
-        db: DatabaseDep) -> JSONResponse:
+def put(load: LoadPath, body: DamageMatrixCreate, _: AdminDep, db: DatabaseDep,
+        request: Request) -> JSONResponse:
     stored = put_matrix(db, load, body.document())
+    state = state_of(request)
+    if stored.created and state.settings.warm_ranking:
+        state.warm_ranking_in_background(db)
     return JSONResponse(jsonable_encoder(_public(stored)),
                         status_code=201 if stored.created else 200)
 

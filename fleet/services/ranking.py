@@ -41,7 +41,7 @@ from fleet import cells
 from fleet.db.engine import Database
 from fleet.errors import InvalidDocument
 from fleet.repositories import customers as repo
-from fleet.services.matrices import StoredMatrix, get_matrix
+from fleet.services.matrices import StoredMatrix, get_matrix, list_matrices
 from onboard.damage_matrix import DamageMatrix
 
 __all__ = [
@@ -52,6 +52,7 @@ __all__ = [
     "nearest_rank",
     "rank_customers",
     "score_cells",
+    "warm_cache",
 ]
 
 
@@ -165,7 +166,11 @@ class ScoreCache:
         """Bring the cache up to date for these matrices (call with ``lock`` held)."""
         keys = {(m.matrix.load, m.version): m.matrix for m in stored}
         if self.watermark is None or any(k not in self.scores for k in keys):
-            self._rebuild(db, keys)
+            # keep scoring the loads cached before, unless a newer version replaces one
+            newest = {load: v for load, v in keys}
+            kept = {k: m for k, m in self.matrices.items()
+                    if k not in keys and newest.get(k[0], -1) < k[1]}
+            self._rebuild(db, {**kept, **keys})
             return
         with db.session() as s:
             rows = repo.ranking_rows(s, changed_after=self.watermark)
@@ -219,6 +224,22 @@ def _window(score: np.ndarray, vehicle_id: list[str], start: int, stop: int) -> 
     cand = np.flatnonzero((neg >= lo) & (neg <= hi)).tolist()
     cand.sort(key=lambda i: (neg[i], vehicle_id[i]))
     return cand[start - better:stop - better]
+
+
+def warm_cache(db: Database) -> int:
+    """Score every customer with the newest matrix of every load now, so that the next
+    ranking only reads the customers changed since; the number of customers.
+
+    ``fleet serve`` calls it in the background when a worker starts and after a new
+    matrix version is stored: the first read of a million customers takes seconds,
+    a ranking from the warm cache tens of milliseconds.
+    """
+    stored = list_matrices(db)
+    cache = ScoreCache.of(db)
+    with cache.lock:
+        if stored:
+            cache.refresh(db, stored)
+        return len(cache.vehicle_id)
 
 
 def rank_customers(db: Database, loads: Sequence[str], percentile: float = 95.0, *,

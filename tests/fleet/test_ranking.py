@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from datetime import timedelta
 
 import numpy as np
@@ -203,3 +204,39 @@ def test_cached_scores_follow_new_logs_and_matrix_versions(client, tokens, datab
     cold = rank_customers(database, ["fz_front_n"], 95.0)[0]
     assert [(c.vehicle_id, c.damage_score) for c in cold.customers] == [("a", 80.0),
                                                                          ("b", 60.0)]
+
+
+def test_warm_cache_scores_everyone_before_the_first_ranking(tokens, database) -> None:
+    from fleet.services.ranking import ScoreCache, warm_cache
+
+    from .conftest import make_client
+
+    n = [[0] * 12 for _ in range(8)]
+    n[1][1] = 10
+    with make_client(database, warm_ranking=True) as c:
+        assert post(c, log_from_counts("a", n), tokens.admin).status_code == 201
+        assert post(c, log_from_counts("b", n, index=1), tokens.admin).status_code == 201
+        assert ScoreCache.of(database).watermark is None  # nothing read yet
+        # a new matrix version warms the cache of the database it was stored in
+        put(c, tokens, table_4_6())
+        for thread in threading.enumerate():
+            if thread.name == "warm-ranking":
+                thread.join(timeout=60)
+        cache = ScoreCache.of(database)
+        assert sorted(cache.vehicle_id) == ["a", "b"]
+        assert cache.watermark is not None
+        assert set(cache.scores) == {("fz_front_n", 1)}
+        np.testing.assert_array_equal(cache.scores[("fz_front_n", 1)][0], [10.0, 10.0])
+    # a second load keeps the first one's scores; a newer version replaces them
+    lat = DamageMatrix.from_array("fy_front_n", "lateral", lateral_values())
+    from fleet.services.matrices import put_matrix
+
+    put_matrix(database, "fy_front_n", matrix_json(lat))
+    assert warm_cache(database) == 2
+    assert set(ScoreCache.of(database).scores) == {("fz_front_n", 1), ("fy_front_n", 1)}
+    put_matrix(database, "fz_front_n", matrix_json(
+        DamageMatrix.from_array("fz_front_n", "vertical", np.full((8, 12), 2.0))))
+    assert warm_cache(database) == 2
+    assert set(ScoreCache.of(database).scores) == {("fz_front_n", 2), ("fy_front_n", 1)}
+    np.testing.assert_array_equal(ScoreCache.of(database).scores[("fz_front_n", 2)][0],
+                                  [20.0, 20.0])
