@@ -10,7 +10,8 @@ from fleet.cli._common import add_database_argument
 
 DESCRIPTION = """\
 Start the fleet HTTP API under /v1 (OpenAPI document at /openapi.json,
-interactive docs at /docs). With no options it runs on SQLite in the data
+interactive docs at /docs) and the dashboard at / (open http://HOST:PORT/ in
+a browser and enter an analyst token). With no options it runs on SQLite in the data
 directory and needs no set-up: the database is created and migrated on
 start. With --database postgresql://... it runs the same service on
 PostgreSQL with one worker process per core.

@@ -144,3 +144,10 @@ def test_no_stack_trace_in_500(database, tokens) -> None:
         assert r.status_code == 500
         assert r.json()["error"] == "internal" and "secret" not in r.text
         assert "Traceback" not in r.text
+
+
+def test_vehicle_id_with_a_slash_is_refused(client, tokens) -> None:
+    # /v1/customers/a%2Fb could never name it: ASGI decodes %2F before routing
+    r = post(client, make_log("fleet/7", 0, 30), tokens.admin)
+    assert r.status_code == 422 and "'/'" in r.json()["message"]
+    assert client.get("/v1/customers", headers=tokens.analyst).json()["customers"] == []
