@@ -33,6 +33,7 @@ from __future__ import annotations
 import email.utils
 import logging
 import random
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -44,7 +45,8 @@ import httpx
 from onboard.errors import ConfigError, SchemaError
 from onboard.spool import Spool
 
-__all__ = ["UploadPolicy", "UploadReport", "Uploader", "read_token_file", "retry_after_s"]
+__all__ = ["BackgroundUploader", "UploadPolicy", "UploadReport", "Uploader", "read_token_file",
+           "retry_after_s"]
 
 _log = logging.getLogger("onboard.uploader")
 _RETRY_STATUS = frozenset({408, 429, 500, 502, 503, 504})
@@ -219,3 +221,96 @@ def _message(r: httpx.Response) -> str:
             msg += " (" + "; ".join(str(p) for p in problems[:10]) + ")"
         return msg[:2000]
     return str(doc)[:500]
+
+
+class _Stopping(Exception):
+    """Raised inside a retry wait when the background uploader is told to stop now."""
+
+
+class BackgroundUploader:
+    """Sends the spool to the fleet from a daemon thread while the live loop rides on.
+
+    Every ``poll_s`` (and at once after :meth:`wake`) it runs
+    :meth:`Uploader.upload_spool`, with the same answers and retries; a retry
+    wait never holds up the ride. :meth:`stop` makes one last pass of at most
+    ``grace_s`` and leaves whatever is not sent in the spool for the next
+    run. A refused token (401) stops the uploading, not the ride: the reason
+    is in :attr:`error` and goes to ``notice``.
+    """
+
+    def __init__(self, spool: Spool, fleet_url: str, token: str,
+                 policy: UploadPolicy | None = None, *, poll_s: float = 5.0,
+                 notice: Callable[[str], None] | None = None,
+                 transport: httpx.BaseTransport | None = None) -> None:
+        if poll_s <= 0:
+            raise ConfigError("the upload poll interval must be positive")
+        self.spool = spool
+        self.poll_s = poll_s
+        self._notice = notice or (lambda msg: _log.warning("%s", msg))
+        self._wake = threading.Event()
+        self._final = threading.Event()
+        self._abort = threading.Event()
+        self._uploader = Uploader(fleet_url, token, policy, transport=transport,
+                                  sleep=self._sleep)
+        self._thread = threading.Thread(target=self._run, name="uploader", daemon=True)
+        self._last_stop_reason: str | None = None
+        self.uploaded: list[str] = []
+        self.already_stored: list[str] = []
+        self.quarantined: list[tuple[str, str]] = []
+        self.error: str | None = None
+
+    def start(self) -> BackgroundUploader:
+        self._thread.start()
+        return self
+
+    def wake(self) -> None:
+        """Upload now (e.g. a ride was just spooled) instead of at the next poll."""
+        self._wake.set()
+
+    def _sleep(self, seconds: float) -> None:
+        if self._abort.wait(seconds):
+            raise _Stopping
+
+    def _run(self) -> None:
+        try:
+            while True:
+                self._wake.clear()
+                last_pass = self._final.is_set()  # a pass begun after stop() sees every log
+                try:
+                    report = self._uploader.upload_spool(self.spool)
+                except _Stopping:
+                    return
+                except ConfigError as exc:
+                    self.error = str(exc)
+                    self._notice(f"upload stopped: {exc}")
+                    return
+                except OSError as exc:  # the spool directory itself is unusable
+                    self.error = f"cannot read the spool {self.spool.directory}: {exc}"
+                    self._notice(f"upload stopped: {self.error}")
+                    return
+                self.uploaded += report.uploaded
+                self.already_stored += report.already_stored
+                self.quarantined += report.quarantined
+                for log_id, reason in report.quarantined:
+                    self._notice(f"log {log_id} quarantined: {reason}")
+                if report.uploaded:
+                    self._notice(f"uploaded {len(report.uploaded)} log(s) to the fleet")
+                if report.stopped_reason and report.stopped_reason != self._last_stop_reason:
+                    self._notice(f"upload paused: {report.stopped_reason}")
+                self._last_stop_reason = report.stopped_reason
+                if last_pass:
+                    return
+                self._wake.wait(self.poll_s)
+        finally:
+            self._uploader.close()
+
+    def stop(self, grace_s: float = 10.0) -> int:
+        """One last pass of at most ``grace_s``, then stop; the logs left in the spool."""
+        self._final.set()
+        self._wake.set()
+        if self._thread.is_alive():
+            self._thread.join(grace_s)
+        if self._thread.is_alive():
+            self._abort.set()  # ends a retry wait; a post in flight ends by its timeout
+            self._thread.join(self._uploader.policy.timeout_s + 1.0)
+        return sum(1 for _ in self.spool.pending())

@@ -87,9 +87,10 @@ class LiveRunner:
                  spool: Spool | None, recorder: McapRecorder | None = None, once: bool = False,
                  signal_timeout_s: float = 10.0, status: Callable[[str], None] | None = None,
                  notice: Callable[[str], None] | None = None, status_interval_s: float = 1.0,
-                 linger_s: float = 0.05,
+                 linger_s: float = 0.05, on_spooled: Callable[[Path], None] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.reader = reader
+        self.on_spooled = on_spooled
         self.linger_s = linger_s
         self.make_session = make_session
         self.spool = spool
@@ -155,6 +156,8 @@ class LiveRunner:
                 result.spooled.append(path)
                 self.notice(f"ride ended ({reason}): {len(log.seconds)} s classified, "
                             f"log spooled as {path}")
+                if self.on_spooled is not None:
+                    self.on_spooled(path)
         else:
             result.rides_without_motion += 1
             self.notice(f"ride ended ({reason}) without motion: nothing spooled")

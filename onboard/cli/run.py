@@ -38,6 +38,13 @@ status line (on stderr: bus state, frames/s, dropped and rejected frames,
 speed, class, curve). A needed signal that never arrives is named after
 --signal-timeout-s. The MCAP files in --record rotate by size and time and
 are fsync'd every --flush-s, so a power cut loses at most a few seconds.
+
+With --fleet URL --token-file F an uploader thread sends the spool to the
+fleet service while riding (what `onboard upload` does: retries with
+backoff, Retry-After, quarantine of refused logs), every --upload-poll-s and
+right after each ride; at exit it tries once more for --upload-grace-s and
+leaves what is not sent in the spool for the next run. Without --fleet the
+logs wait in the spool for `onboard upload`.
 """
 
 EPILOG = """\
@@ -46,6 +53,8 @@ examples:
       --vehicle bike.toml --vehicle-id bike-0042
   motoprofile onboard run --bus virtual:demo          # with: onboard simulate --bus virtual:demo
   motoprofile onboard run --bus udp_multicast:239.74.163.2 --bus-option loopback=true --once
+  motoprofile onboard run --bus socketcan:can0 --vehicle-id bike-0042 \
+      --fleet https://fleet.example.com --token-file bike.token
 """
 
 
@@ -75,6 +84,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="name a needed signal that has not arrived after this long, s "
                         "(default: %(default)s)")
     p.add_argument("--once", action="store_true", help="exit after the first ride")
+    p.add_argument("--fleet", metavar="URL",
+                   help="upload spooled logs to this fleet service while running")
+    p.add_argument("--token-file", metavar="FILE",
+                   help="vehicle token for --fleet (motoprofile fleet token create)")
+    p.add_argument("--upload-poll-s", type=float, default=30.0,
+                   help="look for logs to upload this often, s (default: %(default)s)")
+    p.add_argument("--upload-grace-s", type=float, default=15.0,
+                   help="time for a last upload at exit, s (default: %(default)s)")
     p.add_argument("--only-mapped-ids", action="store_true",
                    help="receive only the messages the signal map needs (can_filters: in "
                         "the kernel on socketcan, in python-can elsewhere); the MCAP "
@@ -100,11 +117,17 @@ def run(args: argparse.Namespace) -> int:
     from onboard.can.mcap_format import McapRecorder
     from onboard.can.runner import LiveRunner
     from onboard.can.session import RideSession
+    from onboard.errors import ConfigError
     from onboard.pipeline import RideSettings
     from onboard.roughness import RoughnessConfig
     from onboard.spool import Spool
+    from onboard.uploader import BackgroundUploader, read_token_file
 
     parse_bus_spec(args.bus)
+    if (args.fleet is None) != (args.token_file is None):
+        raise ConfigError("--fleet and --token-file go together: the fleet needs the "
+                          "vehicle's token (motoprofile fleet token create --scope vehicle)")
+    token = read_token_file(args.token_file) if args.token_file else None
     options = parse_bus_options(args.bus_option)
     db, smap = load_can_arguments(args)
     if args.only_mapped_ids:
@@ -141,7 +164,10 @@ def run(args: argparse.Namespace) -> int:
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     import can
 
-    from onboard.errors import ConfigError
+    uploader = None
+    if args.fleet and token:
+        uploader = BackgroundUploader(spool, args.fleet, token, poll_s=args.upload_poll_s,
+                                      notice=notice).start()
 
     try:
         first: list[Any] = [open_bus(args.bus, options)]
@@ -160,10 +186,12 @@ def run(args: argparse.Namespace) -> int:
         runner = LiveRunner(reader, make_session, spool=spool, recorder=recorder,
                             once=args.once, signal_timeout_s=args.signal_timeout_s,
                             status=status, notice=notice,
-                            status_interval_s=args.status_interval_s)
+                            status_interval_s=args.status_interval_s,
+                            on_spooled=None if uploader is None else lambda _p: uploader.wake())
         result = runner.run(stop)
     finally:
         reader.stop()
+        left = uploader.stop(args.upload_grace_s) if uploader else None
         for s, h in old.items():
             signal.signal(s, h)
     files = [str(f) for f in recorder.files] if recorder else []
@@ -173,12 +201,22 @@ def run(args: argparse.Namespace) -> int:
             "kernel_dropped": reader.kernel_dropped, "error_frames": reader.error_frames,
             "reconnects": reader.reconnects, "spooled": [str(p) for p in result.spooled],
             "log_ids": [log.log_id for log in result.logs], "end_reasons": result.end_reasons,
-            "rides_without_motion": result.rides_without_motion, "recordings": files})
+            "rides_without_motion": result.rides_without_motion, "recordings": files,
+            "upload": None if uploader is None else {
+                "fleet": args.fleet, "uploaded": uploader.uploaded,
+                "already_stored": uploader.already_stored,
+                "quarantined": [{"log_id": i, "reason": r} for i, r in uploader.quarantined],
+                "left_in_spool": left, "error": uploader.error}})
     else:
         if tty and not args.quiet:
             sys.stderr.write("\n")
         print(f"{result.frames} frames, {result.dropped} dropped; spooled "
               f"{len(result.spooled)} log(s) in {Path(args.spool)}"
               + (f"; recorded {len(files)} MCAP file(s) in {args.record}" if files else ""))
+        if uploader is not None:
+            print(f"uploaded {len(uploader.uploaded)} log(s) to {args.fleet}, "
+                  f"{len(uploader.already_stored)} already stored, "
+                  f"{len(uploader.quarantined)} quarantined, {left} left in the spool"
+                  + (f" ({uploader.error})" if uploader.error else ""))
     sys.stdout.flush()
     return 0

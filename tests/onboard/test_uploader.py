@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import random
+import time
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -182,3 +183,68 @@ def test_helpers(tmp_path: Path) -> None:
         Uploader("ftp://x", "t")
     with pytest.raises(ConfigError):
         UploadPolicy(max_attempts=0)
+
+
+def test_background_uploader_sends_while_running_and_at_stop(fleet, tmp_path: Path) -> None:
+    from onboard.uploader import BackgroundUploader
+
+    url, db = fleet
+    token = create_token(db, "vehicle", "bike-1").token
+    spool = Spool(tmp_path / "spool")
+    first = make_log("bike-1", 0, 60)
+    spool.put(first)  # left from an earlier ride: sent at start
+    notices: list[str] = []
+    up = BackgroundUploader(spool, url, token, poll_s=3600.0, notice=notices.append).start()
+    deadline = time.monotonic() + 30
+
+    def wait_for(n: int) -> None:  # the spool empties before the report is counted
+        while len(up.uploaded) < n and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+    wait_for(1)
+    assert up.uploaded == [first.log_id] and list(spool.pending()) == []
+    # a ride spooled while running, then a wake-up: no waiting for the hour's poll
+    second = make_log("bike-1", 1, 60)
+    spool.put(second)
+    up.wake()
+    wait_for(2)
+    assert up.uploaded == [first.log_id, second.log_id]
+    # spooled just before stop: the last pass takes it
+    third = make_log("bike-1", 2, 60)
+    spool.put(third)
+    assert up.stop(grace_s=30) == 0
+    assert up.uploaded[-1] == third.log_id and up.error is None
+    assert any("uploaded 1 log(s)" in n for n in notices)
+    with db.session() as s:
+        from fleet.repositories import logs as repo
+
+        assert repo.count(s) == 3
+
+
+def test_background_uploader_keeps_logs_when_the_fleet_is_away(tmp_path: Path) -> None:
+    from onboard.uploader import BackgroundUploader
+
+    spool = Spool(tmp_path / "spool")
+    spool.put(make_log("bike-1", 0, 60))
+    # nothing listens on this port: every post fails, backoff waits, stop cuts them short
+    up = BackgroundUploader(spool, "http://127.0.0.1:9", "tok",
+                            UploadPolicy(base_delay_s=30.0, max_delay_s=60.0, timeout_s=2.0),
+                            poll_s=3600.0, notice=lambda _m: None).start()
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    assert up.stop(grace_s=0.5) == 1
+    assert time.monotonic() - t0 < 20  # the retry wait was interrupted, not slept out
+    assert up.uploaded == [] and len(list(spool.pending())) == 1
+
+
+def test_background_uploader_stops_on_a_refused_token(fleet, tmp_path: Path) -> None:
+    from onboard.uploader import BackgroundUploader
+
+    url, _ = fleet
+    spool = Spool(tmp_path / "spool")
+    spool.put(make_log("bike-1", 0, 60))
+    notices: list[str] = []
+    up = BackgroundUploader(spool, url, "not-a-token", notice=notices.append).start()
+    assert up.stop(grace_s=30) == 1
+    assert up.error is not None and "401" in up.error
+    assert any("upload stopped" in n for n in notices)

@@ -144,7 +144,7 @@ def test_simulate_and_run_in_two_processes_agree_with_classify(tmp_path: Path) -
     assert doc["end_reasons"] == ["ignition_off"] and doc["dropped"] == 0
     assert json.loads(sim.stdout)["sent"] >= doc["frames"]
     live = read_classified_log(doc["spooled"][0])
-    assert {"C", "E"} <= set(_classes(live))
+    assert {"C", "E"} <= set(_classes(live)), live.unclassified_seconds
     for src in (doc["recordings"][0], str(blf)):
         target = tmp_path / (Path(src).name + ".json")
         assert main(["onboard", "classify", src, "-o", str(target)]) == 0
@@ -190,3 +190,43 @@ def test_kill_9_loses_at_most_seconds_and_restarts_in_a_new_file(tmp_path: Path)
     assert read_recording(files2[1]).errors == []  # stopped cleanly: complete file
     assert next(iter(spool.pending())) == spooled[0]
     assert spool.load(spooled[0]).log_id
+
+
+def test_run_with_fleet_uploads_the_ride(tmp_path: Path, capsys) -> None:
+    from fleet.api.deps import get_database
+    from fleet.app import create_app
+    from fleet.db.engine import Database
+    from fleet.db.migrate import upgrade
+    from fleet.services.auth import create_token
+    from fleet.settings import Settings
+    from fleet.testing import serve_in_thread
+    from onboard.can.dbc import load_dbc
+
+    db = Database(Settings(database_url=f"sqlite:///{tmp_path}/fleet.sqlite3"))
+    upgrade(db)
+    app = create_app(Settings(database_url="sqlite:////nonexistent/x.sqlite3",
+                              rate_limit_per_s=0))
+    app.dependency_overrides[get_database] = lambda: db
+    token_file = tmp_path / "bike.token"
+    token_file.write_text(create_token(db, "vehicle", "bike-8").token + "\n")
+    ride = scenario_ride(default_vehicle(), [Leg(150, "C", 10.0)], seed=8)
+    frames = ride_frames(ride, load_dbc(DEMO_DBC), start_s=1777624200.0)
+    with serve_in_thread(app) as url:
+        _send_when_listened("run-fleet", frames)
+        assert main(["onboard", "run", "--bus", "virtual:run-fleet", "--once", "--spool",
+                     str(tmp_path / "spool"), "--no-record", "--json", "--quiet",
+                     "--vehicle-id", "bike-8", "--fleet", url,
+                     "--token-file", str(token_file)]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        assert doc["upload"]["uploaded"] == doc["log_ids"] and len(doc["log_ids"]) == 1
+        assert doc["upload"]["left_in_spool"] == 0 and doc["upload"]["error"] is None
+        assert list(Spool(tmp_path / "spool").pending()) == []
+        import httpx
+
+        admin = create_token(db, "analyst").token
+        r = httpx.get(f"{url}/v1/customers/bike-8", headers={"Authorization": f"Bearer {admin}"})
+        assert r.status_code == 200 and r.json()["logs"] == 1
+    db.dispose()
+    # --fleet without a token is a usage error that says what is missing
+    assert main(["onboard", "run", "--bus", "virtual:x", "--fleet", "http://127.0.0.1:1"]) == 2
+    assert "--token-file" in capsys.readouterr().err
