@@ -1,0 +1,107 @@
+"""What a population run reads: damage matrices (files or the fleet database) and the real fleet.
+
+Matrices from files: each argument is a ``motoprofile.damage-matrix/1`` JSON
+file or a folder; a folder gives its ``<load>.json`` files (as ``replay
+damage-matrix -o DIR`` writes them; ``<load>.min.json`` and ``<load>.max.json``
+beside them are skipped: name them as files to use them). Two matrices for one
+load are an error. From the database: the newest version of every load.
+
+The real fleet: every stored customer's damage score and uncovered seconds
+with the same matrices (:func:`fleet.services.ranking.score_cells`, the
+ranking's own maths over the stored cells) and its distance.
+
+Imports numpy, :mod:`onboard.damage_matrix` and :mod:`fleet` (errors,
+repositories, services).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fleet.db.engine import Database
+from fleet.errors import FleetConfigError, NotFound
+from fleet.repositories import customers as customers_repo
+from fleet.services.matrices import list_matrices
+from fleet.services.ranking import score_cells
+from onboard.damage_matrix import DamageMatrix, read_damage_matrix
+
+__all__ = ["FleetScores", "fleet_scores", "matrices_from_files", "select_loads",
+           "stored_matrices"]
+
+
+@dataclass(frozen=True)
+class FleetScores:
+    """The stored customers: ``vehicle_id`` (M,), ``distance_m`` (M,) and, per matrix
+    (columns), ``damage_score`` and ``uncovered_s`` (M, L) over all their logs."""
+
+    vehicle_id: tuple[str, ...]
+    distance_m: np.ndarray
+    damage_score: np.ndarray
+    uncovered_s: np.ndarray
+
+    def per_1000_km(self) -> np.ndarray:
+        """Scores per 1,000 km (0 for a customer without distance, as the ranking does)."""
+        km = self.distance_m[:, None] / 1e6
+        return np.divide(self.damage_score, km, out=np.zeros_like(self.damage_score),
+                         where=km > 0)
+
+
+def matrices_from_files(paths: Sequence[str | Path]) -> list[tuple[DamageMatrix, str]]:
+    """Every matrix the files and folders name, with the file it came from."""
+    files: list[Path] = []
+    for raw in paths:
+        p = Path(raw)
+        if p.is_dir():
+            found = sorted(f for f in p.glob("*.json")
+                           if not f.name.endswith((".min.json", ".max.json")))
+            if not found:
+                raise FleetConfigError(f"{p}: no <load>.json damage matrices in this folder "
+                                       "(write them with 'motoprofile replay damage-matrix "
+                                       f"-o {p}')")
+            files += found
+        else:
+            files.append(p)
+    out: list[tuple[DamageMatrix, str]] = []
+    seen: dict[str, str] = {}
+    for f in files:
+        m = read_damage_matrix(f)
+        if m.load in seen:
+            raise FleetConfigError(f"two matrices for load {m.load!r}: {seen[m.load]} and {f}; "
+                                   "give one of them")
+        seen[m.load] = str(f)
+        out.append((m, str(f)))
+    return out
+
+
+def stored_matrices(db: Database) -> list[tuple[DamageMatrix, str]]:
+    """The newest matrix of every load in the database, with ``version N`` as origin."""
+    return [(s.matrix, f"version {s.version}") for s in list_matrices(db)]
+
+
+def select_loads(matrices: Sequence[tuple[DamageMatrix, str]],
+                 loads: Sequence[str] | None) -> list[tuple[DamageMatrix, str]]:
+    """The matrices of ``loads`` in that order (all of them for None)."""
+    if not matrices:
+        raise NotFound("no damage matrices: import some with 'motoprofile fleet matrices "
+                       "import' or give --matrices DIR")
+    if not loads:
+        return list(matrices)
+    by_load = {m.load: (m, o) for m, o in matrices}
+    missing = [x for x in loads if x not in by_load]
+    if missing:
+        raise NotFound(f"no damage matrix for load(s) {', '.join(missing)}; there are: "
+                       f"{', '.join(by_load)}")
+    return [by_load[x] for x in dict.fromkeys(loads)]
+
+
+def fleet_scores(db: Database, matrices: Sequence[DamageMatrix]) -> FleetScores:
+    """Every stored customer scored with ``matrices`` (see the module docstring)."""
+    with db.session() as s:
+        rows = customers_repo.ranking_rows(s)
+    score, uncovered = score_cells(rows.cells, matrices)
+    return FleetScores(tuple(rows.vehicle_id), np.asarray(rows.distance_m, dtype=float),
+                       score, uncovered)
