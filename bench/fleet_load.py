@@ -141,22 +141,27 @@ def bodies(n: int, n_templates: int = 8) -> list[bytes]:
     return out
 
 
-def _server_cpu_s(pid: int) -> float:
-    """CPU seconds (user + system) of the server process and its workers so far."""
+def _cpu_s(pid: int) -> tuple[float, float]:
+    """CPU seconds (user + system) so far of the server process with its workers (its
+    process group), and of every PostgreSQL server process (0 on SQLite)."""
     tick = os.sysconf("SC_CLK_TCK")
-    total = 0.0
+    server = database = 0.0
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
         try:
             with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
+                comm, _, rest = f.read().partition(" (")[2].rpartition(")")
         except OSError:
             continue
+        fields = rest.split()
+        used = (int(fields[11]) + int(fields[12])) / tick
         # fields[2] is the process group: the server runs in its own session
         if int(fields[2]) == pid or int(entry) == pid:
-            total += (int(fields[11]) + int(fields[12])) / tick
-    return total
+            server += used
+        elif comm.startswith("postgres"):
+            database += used
+    return server, database
 
 
 class RawClient:
@@ -260,12 +265,12 @@ async def post_open_loop(base: str, token: str, payload: list[bytes],
 
 
 def _report(kind: str, how: str, n: int, wall: float, lat: list[float], gen_cpu: float,
-            server_cpu: float) -> None:
+            cpu: tuple[float, float]) -> None:
     q = statistics.quantiles(lat, n=100)
+    db = f", PostgreSQL {cpu[1] / n * 1e3:.1f} ms/log" if kind == "postgresql" else ""
     print(f"ingest {kind:<10} {how}: {n} logs in {wall:.1f} s = {n / wall:.1f} logs/s; "
-          f"latency p50 {q[49] * 1e3:.0f} ms, p99 {q[98] * 1e3:.0f} ms; server CPU "
-          f"{server_cpu / n * 1e3:.1f} ms/log; load generator {gen_cpu / wall * 100:.0f} % "
-          "of one core")
+          f"latency p50 {q[49] * 1e3:.0f} ms, p99 {q[98] * 1e3:.0f} ms; CPU: server "
+          f"{cpu[0] / n * 1e3:.1f} ms/log{db}, load generator {gen_cpu / n * 1e3:.1f} ms/log")
 
 
 def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, workers: int,
@@ -284,10 +289,11 @@ def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, worke
                              lambda b: post_open_loop(base, token, b, rate)))
             for k, (how, run) in enumerate(runs):
                 chunk = payload[clients + k * n_logs:clients + (k + 1) * n_logs]
-                t0, c0, s0 = time.perf_counter(), time.process_time(), _server_cpu_s(pid)
+                t0, c0, s0 = time.perf_counter(), time.process_time(), _cpu_s(pid)
                 lat = asyncio.run(run(chunk))
                 wall, gen_cpu = time.perf_counter() - t0, time.process_time() - c0
-                _report(kind, how, n_logs, wall, lat, gen_cpu, _server_cpu_s(pid) - s0)
+                s1 = _cpu_s(pid)
+                _report(kind, how, n_logs, wall, lat, gen_cpu, (s1[0] - s0[0], s1[1] - s0[1]))
 
 
 def matrices() -> list[DamageMatrix]:
@@ -374,13 +380,20 @@ def bench_ranking(kind: str, pg_url: str | None, n: int) -> None:
         full = time.perf_counter() - full
         token = create_token(db, "analyst").token
         db.dispose()
+        started = time.perf_counter()
         with server(url, 1) as (base, _):
+            up = time.perf_counter() - started
+            # the worker warms its ranking cache in the background (MOTOPROFILE_WARM_RANKING)
+            while "motoprofile_ranking_warmup_seconds NaN" in httpx.get(
+                    base + "/v1/metrics", timeout=60).text:
+                time.sleep(0.2)
+            warmed = time.perf_counter() - started
             params: list[tuple[str, str | int | float | bool | None]] = [
                 ("load", x) for x in LOADS]
             params.append(("limit", 10))
             h = {"Authorization": f"Bearer {token}"}
             http = []
-            for _ in range(3):
+            for _ in range(5):
                 t2 = time.perf_counter()
                 httpx.get(base + "/v1/ranking", params=params, headers=h,
                           timeout=600).raise_for_status()
@@ -388,9 +401,11 @@ def bench_ranking(kind: str, pg_url: str | None, n: int) -> None:
     d = result[0].design_relevant
     print(f"ranking {kind:<10} {n} customers x {len(LOADS)} loads, limit=10: server time "
           f"{min(times) * 1e3:.0f} ms warm (median of 5: {statistics.median(times) * 1e3:.0f} "
-          f"ms), {cold:.1f} s cold (first call of a process reads every customer); over HTTP "
-          f"{http[0]:.1f} s cold, {min(http[1:]) * 1e3:.0f} ms warm; all {n} ranks of one load "
-          f"{full:.1f} s; seeded in {seeded:.0f} s; P95 customer {d.vehicle_id if d else None}")
+          f"ms), {cold:.1f} s cold (first read of every customer); fleet serve: up in "
+          f"{up:.1f} s, cache warmed in the background by {warmed:.1f} s, then over HTTP "
+          f"first call {http[0] * 1e3:.0f} ms, best {min(http) * 1e3:.0f} ms; all {n} ranks of "
+          f"one load {full:.1f} s; seeded in {seeded:.0f} s; "
+          f"P95 customer {d.vehicle_id if d else None}")
 
 
 def main() -> int:

@@ -7,6 +7,7 @@ the worker that answered). Thread-safe. Imports the standard library only.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import defaultdict
 
@@ -76,5 +77,6 @@ class Metrics:
             for outcome, n in sorted(self._logs.items()):
                 out.append(f"motoprofile_logs_posted_total{_labels(outcome=outcome)} {n}")
         for name, value in gauges.items():
-            out += [f"# TYPE {name} gauge", f"{name} {value:g}"]
+            text = "NaN" if math.isnan(value) else f"{value:g}"  # Prometheus spells it so
+            out += [f"# TYPE {name} gauge", f"{name} {text}"]
         return "\n".join(out) + "\n"

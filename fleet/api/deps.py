@@ -51,6 +51,8 @@ class FleetState:
     metrics: Metrics = field(default_factory=Metrics)
     _database: Database | None = None
     _lock: threading.Lock = field(default_factory=threading.Lock)
+    ranking_warmup_s: float | None = None
+    """How long the last ranking warm-up took (None: none finished yet)."""
 
     def database(self) -> Database:
         with self._lock:
@@ -70,8 +72,8 @@ class FleetState:
             except Exception as exc:  # the service runs on; the first ranking reads then
                 _log.warning("ranking cache not warmed: %s", exc)
                 return
-            _log.info("ranking cache warm: %d customers in %.1f s", n,
-                      time.perf_counter() - started)
+            self.ranking_warmup_s = time.perf_counter() - started
+            _log.info("ranking cache warm: %d customers in %.1f s", n, self.ranking_warmup_s)
 
         thread = threading.Thread(target=warm, name="warm-ranking", daemon=True)
         thread.start()

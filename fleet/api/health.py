@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+import math
+
+from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, PlainTextResponse
 from sqlalchemy.exc import DBAPIError
 
-from fleet.api.deps import DatabaseDep, MetricsDep
+from fleet.api.deps import DatabaseDep, MetricsDep, state_of
 from fleet.api.schemas import ErrorPublic, HealthPublic
 from fleet.db.migrate import current_revision, head_revision
 from fleet.repositories import customers as customer_repo
 from fleet.repositories import logs as log_repo
+from fleet.services.ranking import ScoreCache
 
 __all__ = ["router"]
 
@@ -37,8 +40,13 @@ def health(db: DatabaseDep) -> JSONResponse:
             summary="Prometheus metrics of this worker",
             responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}}},
                        503: {"model": ErrorPublic}})
-def metrics(db: DatabaseDep, m: MetricsDep) -> PlainTextResponse:
+def metrics(db: DatabaseDep, m: MetricsDep, request: Request) -> PlainTextResponse:
     with db.session() as s:
         gauges = {"motoprofile_customers": float(customer_repo.count(s)),
                   "motoprofile_logs_stored": float(log_repo.count(s))}
+    # this worker's ranking cache: customers scored, and how long its warm-up took
+    cache = ScoreCache.of(db)
+    gauges["motoprofile_ranking_cache_customers"] = float(len(cache.vehicle_id))
+    warm = state_of(request).ranking_warmup_s
+    gauges["motoprofile_ranking_warmup_seconds"] = math.nan if warm is None else warm
     return PlainTextResponse(m.render(gauges), media_type="text/plain; version=0.0.4")

@@ -31,6 +31,9 @@ def test_health_and_metrics(client, tokens) -> None:
         in m.text
     assert "motoprofile_customers 0" in m.text
     assert 'le="+Inf"' in m.text
+    # no warm-up configured here: the ranking cache is empty and says so
+    assert "motoprofile_ranking_cache_customers 0" in m.text
+    assert "motoprofile_ranking_warmup_seconds NaN" in m.text
 
 
 def test_openapi_document(client) -> None:

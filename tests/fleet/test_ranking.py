@@ -227,6 +227,9 @@ def test_warm_cache_scores_everyone_before_the_first_ranking(tokens, database) -
         assert cache.watermark is not None
         assert set(cache.scores) == {("fz_front_n", 1)}
         np.testing.assert_array_equal(cache.scores[("fz_front_n", 1)][0], [10.0, 10.0])
+        m = c.get("/v1/metrics").text
+        assert "motoprofile_ranking_cache_customers 2" in m
+        assert "motoprofile_ranking_warmup_seconds NaN" not in m
     # a second load keeps the first one's scores; a newer version replaces them
     lat = DamageMatrix.from_array("fy_front_n", "lateral", lateral_values())
     from fleet.services.matrices import put_matrix
