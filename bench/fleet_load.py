@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import gzip
 import json
 import os
 import signal
@@ -57,6 +58,8 @@ from onboard.histograms import lateral_valid_cells
 
 __all__: list[str] = []
 
+GZIP = True
+"""Post gzip bodies, as the onboard uploader does (``--encoding``)."""
 LOADS = ("fz_front_n", "fz_rear_n", "fx_front_n", "fy_front_n")
 
 
@@ -125,8 +128,9 @@ def server(url: str, workers: int) -> Iterator[tuple[str, int]]:
         proc.wait(timeout=60)
 
 
-def bodies(n: int, n_templates: int = 8) -> list[bytes]:
-    """n distinct one-hour log bodies (log_id and vehicle_id rewritten per body)."""
+def bodies(n: int, n_templates: int = 8, gzipped: bool = False) -> list[bytes]:
+    """n distinct one-hour log bodies (log_id and vehicle_id rewritten per body),
+    gzip-compressed as the onboard uploader sends them if ``gzipped``."""
     templates = []
     for t in range(n_templates):
         log = make_log("vehicle-template-0000000", t, 3600, seed=t, curve_every_s=90)
@@ -138,6 +142,8 @@ def bodies(n: int, n_templates: int = 8) -> list[bytes]:
         vehicle = f"vehicle-{k % 5000:016d}".encode()  # same length as the template's id
         out.append(text.replace(log_id, str(uuid.uuid4()).encode())
                    .replace(b"vehicle-template-0000000", vehicle))
+    if gzipped:
+        out = [gzip.compress(b, compresslevel=6, mtime=0) for b in out]
     return out
 
 
@@ -171,9 +177,10 @@ class RawClient:
 
     def __init__(self, host: str, port: int, token: str) -> None:
         self.host, self.port = host, port
+        encoding = "Content-Encoding: gzip\r\n" if GZIP else ""
         self.head = (f"POST /v1/logs HTTP/1.1\r\nHost: {host}:{port}\r\n"
                      f"Authorization: Bearer {token}\r\nContent-Type: application/json\r\n"
-                     "Content-Length: ").encode()
+                     f"{encoding}Content-Length: ").encode()
         self.reader: asyncio.StreamReader | None = None
         self.writer: asyncio.StreamWriter | None = None
 
@@ -275,7 +282,7 @@ def _report(kind: str, how: str, n: int, wall: float, lat: list[float], gen_cpu:
 
 def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, workers: int,
                  rate: float | None) -> None:
-    payload = bodies(2 * n_logs + clients)
+    payload = bodies(2 * n_logs + clients, gzipped=GZIP)
     with throwaway_database(kind, pg_url) as url:
         db = Database(Settings(database_url=url))
         token = create_token(db, "admin").token
@@ -422,7 +429,12 @@ def main() -> int:
     p.add_argument("--customers", type=int, default=1_000_000)
     p.add_argument("--sqlite-workers", type=int, default=2)
     p.add_argument("--postgres-workers", type=int, default=2)
+    p.add_argument("--encoding", choices=["gzip", "identity"], default="gzip",
+                   help="post bodies gzipped, as the onboard uploader does (default), or as "
+                        "plain JSON")
     args = p.parse_args()
+    global GZIP
+    GZIP = args.encoding == "gzip"
     pg_url = os.environ.get("MOTOPROFILE_BENCH_POSTGRES_URL") or os.environ.get(
         "MOTOPROFILE_TEST_POSTGRES_URL")
     kinds = ["sqlite", "postgresql"] if args.database == "both" else [args.database]
@@ -430,7 +442,8 @@ def main() -> int:
         print("PostgreSQL skipped: set MOTOPROFILE_TEST_POSTGRES_URL "
               "(.ci/setup.d/20-postgresql.sh starts a server and prints it)")
         kinds.remove("postgresql")
-    print(f"fleet bench on {os.cpu_count()} cores, load generator on the same machine")
+    print(f"fleet bench on {os.cpu_count()} cores, load generator on the same machine; "
+          f"bodies {'gzip' if GZIP else 'plain JSON'}")
     for kind in kinds:
         workers = args.sqlite_workers if kind == "sqlite" else args.postgres_workers
         if args.part in ("ingest", "all"):

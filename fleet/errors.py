@@ -14,6 +14,7 @@ prints one line and exits 2 like every other command::
           |    +-- MatrixKindConflict  a load's matrices are of one kind
           +-- InvalidDocument       a body that is not a valid document (problems listed)
           +-- PayloadTooLarge       a body above the configured size limit
+          +-- UnsupportedEncoding   a Content-Encoding other than gzip or identity
           +-- RateLimited           a token above its request rate (retry_after_s)
           +-- FleetConfigError      bad settings, database URL or command-line option
           +-- DatabaseUnavailable   the database cannot be reached or is not migrated
@@ -41,6 +42,7 @@ __all__ = [
     "NotFound",
     "PayloadTooLarge",
     "RateLimited",
+    "UnsupportedEncoding",
 ]
 
 
@@ -82,6 +84,10 @@ class InvalidDocument(FleetError):
 
 class PayloadTooLarge(FleetError):
     """A request body larger than ``MOTOPROFILE_UPLOAD_MAX_BYTES``."""
+
+
+class UnsupportedEncoding(FleetError):
+    """A request body in a ``Content-Encoding`` the service does not read."""
 
 
 class RateLimited(FleetError):

@@ -25,12 +25,16 @@ file that is not a valid classified log is quarantined without being sent.
 Posting is idempotent on the fleet's side (``log_id``), so a log sent again
 after a lost answer is answered 200 and nothing is counted twice.
 
+Bodies go gzip-compressed (``Content-Encoding: gzip``): a one-hour log is
+about 400 kB of JSON and 40 kB gzipped, which matters on a mobile link.
+
 Imports the standard library, httpx and :mod:`onboard` modules below it.
 """
 
 from __future__ import annotations
 
 import email.utils
+import gzip
 import logging
 import random
 import threading
@@ -137,7 +141,8 @@ class Uploader:
         self._rng = rng or random.Random()
         self._client = httpx.Client(transport=transport, timeout=self.policy.timeout_s,
                                     headers={"Authorization": f"Bearer {token}",
-                                             "Content-Type": "application/json"})
+                                             "Content-Type": "application/json",
+                                             "Content-Encoding": "gzip"})
 
     def close(self) -> None:
         self._client.close()
@@ -173,7 +178,7 @@ class Uploader:
     def _upload_one(self, spool: Spool, path: Path, tally: _Tally) -> str | None:
         try:
             log = spool.load(path)
-            body = path.read_bytes()
+            body = gzip.compress(path.read_bytes(), compresslevel=6, mtime=0)
         except FileNotFoundError:
             return None  # taken by another uploader meanwhile
         except SchemaError as exc:

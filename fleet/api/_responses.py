@@ -14,6 +14,7 @@ _TEXT = {
     404: "not found",
     409: "conflicts with what is stored",
     413: "the body is larger than MOTOPROFILE_UPLOAD_MAX_BYTES",
+    415: "a Content-Encoding other than gzip or identity",
     422: "the request or its document is not valid (every problem listed)",
     429: "too many requests for this token; see Retry-After",
     503: "the database did not answer",

@@ -32,6 +32,7 @@ from fleet.errors import (
     NotFound,
     PayloadTooLarge,
     RateLimited,
+    UnsupportedEncoding,
 )
 
 __all__ = ["STATUS", "error_response", "install"]
@@ -44,6 +45,7 @@ STATUS: tuple[tuple[type[FleetError], int, str], ...] = (
     (NotFound, 404, "not_found"),
     (Conflict, 409, "conflict"),
     (PayloadTooLarge, 413, "payload_too_large"),
+    (UnsupportedEncoding, 415, "unsupported_encoding"),
     (InvalidDocument, 422, "invalid_document"),
     (RateLimited, 429, "rate_limited"),
     (DatabaseUnavailable, 503, "database_unavailable"),

@@ -11,8 +11,11 @@ from starlette.concurrency import run_in_threadpool
 from fleet.api._responses import errors
 from fleet.api.deps import CurrentPrincipal, DatabaseDep, MetricsDep, SettingsDep
 from fleet.api.schemas import CLASSIFIED_LOG_SCHEMA, LogAcceptedPublic
-from fleet.errors import Forbidden, InvalidDocument, LogConflict
-from fleet.services.ingest import ingest_log
+from fleet.db.engine import Database
+from fleet.errors import Forbidden, InvalidDocument, LogConflict, UnsupportedEncoding
+from fleet.services.auth import Principal
+from fleet.services.ingest import IngestResult, inflate_gzip, ingest_log
+from fleet.settings import Settings
 
 __all__ = ["add_example", "example_log", "router"]
 
@@ -35,6 +38,14 @@ def add_example(openapi: dict[str, Any]) -> dict[str, Any]:
     return openapi
 
 
+def _ingest(db: Database, body: bytes, principal: Principal, settings: Settings,
+            gzipped: bool) -> IngestResult:
+    if not gzipped:
+        return ingest_log(db, body, principal, store_gps=settings.store_gps)
+    text = inflate_gzip(body, settings.upload_max_bytes)
+    return ingest_log(db, text, principal, store_gps=settings.store_gps, gzipped=body)
+
+
 @router.post(
     "/logs", status_code=201, response_model=LogAcceptedPublic,
     summary="Post a classified log (idempotent by log_id)",
@@ -42,18 +53,24 @@ def add_example(openapi: dict[str, Any]) -> dict[str, Any]:
         "Stores a motoprofile.classified-log/1 document once. 201: stored now; 200: the "
         "same document was already stored (nothing changes); 409: the log_id is stored "
         "with other content. A vehicle token posts for its own vehicle_id only. The "
-        "customer's totals and histograms are updated in the same transaction."),
+        "customer's totals and histograms are updated in the same transaction. The "
+        "body may be gzip-compressed (Content-Encoding: gzip); the size limit applies to "
+        "it before and after inflating."),
     responses={200: {"model": LogAcceptedPublic, "description": "already stored"},
-               **errors(403, 409, 413, 422)},
+               **errors(403, 409, 413, 415, 422)},
     openapi_extra={"requestBody": {"required": True, "content": {"application/json": {
         "schema": CLASSIFIED_LOG_SCHEMA}}}},
 )
 async def post_log(request: Request, principal: CurrentPrincipal, db: DatabaseDep,
                    settings: SettingsDep, metrics: MetricsDep) -> JSONResponse:
     body = await request.body()
+    encoding = request.headers.get("content-encoding", "identity").strip().lower()
+    if encoding not in ("identity", "gzip"):
+        raise UnsupportedEncoding(f"Content-Encoding {encoding!r} is not read here; send "
+                                  "the log as JSON or gzip")
     try:
-        result = await run_in_threadpool(ingest_log, db, body, principal,
-                                         store_gps=settings.store_gps)
+        result = await run_in_threadpool(_ingest, db, body, principal, settings,
+                                         encoding == "gzip")
     except (InvalidDocument, Forbidden, LogConflict) as exc:
         metrics.observe_log({InvalidDocument: "invalid", Forbidden: "forbidden",
                              LogConflict: "conflict"}[type(exc)])

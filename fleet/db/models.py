@@ -5,7 +5,7 @@
   histograms in :mod:`fleet.cells` format, updated in the same transaction
   as every log insert, so a ranking reads one row per customer.
 - ``logs``: one row per classified log: the searchable fields plus the whole
-  document, zlib-compressed JSON (the per-second sequence lives there, not one
+  document, zlib- or gzip-compressed JSON (the per-second sequence lives there, not one
   row per second); ``body_sha256`` is the sha256 of the document as posted.
 - ``damage_matrices``: every version of every load's matrix.
 - ``change_counter``: one row whose ``seq`` every aggregate update increments

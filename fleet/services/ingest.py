@@ -13,6 +13,12 @@ by their sha256; otherwise both documents are compared as parsed JSON. When
 the service does not store GPS (the default) the ``gps`` object is dropped
 before storing, and is then not part of the comparison either.
 
+A body may come gzip-compressed (``Content-Encoding: gzip``, as the onboard
+uploader sends it: a tenth of the mobile data). It is inflated up to the
+body size limit (a larger result is refused like a larger body) and, when
+nothing is dropped from it, stored as it came, without compressing again.
+The sha256 is always that of the JSON text.
+
 Imports the standard library, numpy, SQLAlchemy (for IntegrityError),
 :mod:`fleet` modules below services and :mod:`onboard.classified_log`.
 """
@@ -36,13 +42,13 @@ from sqlalchemy.exc import IntegrityError
 
 from fleet import cells
 from fleet.db.engine import Database
-from fleet.errors import InvalidDocument, LogConflict
+from fleet.errors import InvalidDocument, LogConflict, PayloadTooLarge
 from fleet.repositories import customers as customer_repo
 from fleet.repositories import logs as log_repo
 from fleet.services.auth import Principal
 from onboard.classified_log import validate_classified_log
 
-__all__ = ["IngestResult", "decode_document", "ingest_log", "parse_json_body"]
+__all__ = ["IngestResult", "decode_document", "inflate_gzip", "ingest_log", "parse_json_body"]
 
 _RETRIES = 3
 _ZLIB_LEVEL = 1  # 3x faster than the default for 15 % more bytes; ingest is CPU-bound
@@ -83,9 +89,27 @@ def parse_json_body(body: bytes) -> Any:
         raise InvalidDocument(f"the body is not valid JSON ({exc})") from None
 
 
+def inflate_gzip(body: bytes, max_bytes: int) -> bytes:
+    """A gzip request body inflated; :class:`PayloadTooLarge` above ``max_bytes``
+    inflated, :class:`InvalidDocument` if it is not gzip data."""
+    d = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
+    try:
+        out = d.decompress(body, max_bytes + 1)
+    except zlib.error as exc:
+        raise InvalidDocument(f"the body is not gzip data ({exc}); send the JSON "
+                              "uncompressed or gzip it whole") from None
+    if len(out) > max_bytes:
+        raise PayloadTooLarge(f"the body inflates to more than {max_bytes} bytes "
+                              "(MOTOPROFILE_UPLOAD_MAX_BYTES); split the log into shorter ones")
+    if not d.eof or d.unused_data:
+        raise InvalidDocument("the gzip body is truncated or has data after its end; "
+                              "send the whole log as one gzip stream")
+    return out
+
+
 def decode_document(stored: bytes) -> Any:
-    """A stored log document (zlib-compressed JSON) as a JSON dict."""
-    raw = zlib.decompress(stored)
+    """A stored log document (zlib- or gzip-compressed JSON) as a JSON dict."""
+    raw = zlib.decompress(stored, wbits=32 + zlib.MAX_WBITS)  # either header
     return orjson.loads(raw) if orjson is not None else json.loads(raw)
 
 
@@ -105,9 +129,11 @@ def _same(stored: Any, new: dict[str, Any], store_gps: bool) -> bool:
 
 
 def ingest_log(db: Database, body: bytes, principal: Principal, *,
-               store_gps: bool = False) -> IngestResult:
+               store_gps: bool = False, gzipped: bytes | None = None) -> IngestResult:
     """Store a posted classified log once (see the module docstring).
 
+    ``body`` is the JSON text; ``gzipped``, if the request came compressed,
+    the gzip stream ``body`` was inflated from (it is then stored as it is).
     Raises :class:`InvalidDocument` (not JSON or not a valid classified
     log, with every problem), :class:`fleet.errors.Forbidden` (the token
     may not post for this vehicle) or :class:`LogConflict`.
@@ -130,6 +156,8 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
         kept = {k: v for k, v in doc.items() if k != "gps"}
         stored = zlib.compress(json.dumps(kept, allow_nan=False, separators=(",", ":"))
                                .encode(), _ZLIB_LEVEL)
+    elif gzipped is not None:
+        stored = gzipped
     else:
         stored = zlib.compress(body, _ZLIB_LEVEL)
     n_new, d_new = _dense(doc)

@@ -151,3 +151,52 @@ def test_vehicle_id_with_a_slash_is_refused(client, tokens) -> None:
     r = post(client, make_log("fleet/7", 0, 30), tokens.admin)
     assert r.status_code == 422 and "'/'" in r.json()["message"]
     assert client.get("/v1/customers", headers=tokens.analyst).json()["customers"] == []
+
+
+def post_gzip(client, data: bytes, headers, encoding: str = "gzip"):
+    return client.post("/v1/logs", content=data, headers={
+        **headers, "Content-Type": "application/json", "Content-Encoding": encoding})
+
+
+def test_gzip_bodies_are_the_same_log(client, tokens, database) -> None:
+    import gzip
+
+    from fleet.repositories import logs as repo
+    from fleet.services.ingest import decode_document
+
+    log = make_log("bike-1", 0, 300)
+    raw = body(log)
+    r = post_gzip(client, gzip.compress(raw), tokens.bike1)
+    assert r.status_code == 201, r.text
+    # the same JSON again, uncompressed or compressed otherwise: already stored
+    assert post(client, raw, tokens.bike1).status_code == 200
+    assert post_gzip(client, gzip.compress(raw, compresslevel=1), tokens.bike1).status_code == 200
+    with database.session() as s:
+        row = repo.by_log_id(s, log.log_id)
+        assert row.document[:2] == b"\x1f\x8b"  # stored as it came, not compressed again
+        assert decode_document(row.document) == json.loads(raw)
+    c = client.get("/v1/customers/bike-1", headers=tokens.analyst).json()
+    assert c["logs"] == 1 and c["records"] == 300
+    # other content under the same id is still a conflict
+    doc = json.loads(raw)
+    doc["software"] = "something else"
+    other = json.dumps(doc).encode()
+    assert post_gzip(client, gzip.compress(other), tokens.bike1).status_code == 409
+
+
+def test_bad_gzip_bodies(database, tokens) -> None:
+    import gzip
+
+    with make_client(database, upload_max_bytes=64 * 1024) as c:
+        raw = body(make_log("bike-1", 0, 60))
+        r = post_gzip(c, raw, tokens.bike1)  # says gzip, is not
+        assert r.status_code == 422 and "not gzip" in r.json()["message"]
+        r = post_gzip(c, gzip.compress(raw)[:-20], tokens.bike1)
+        assert r.status_code == 422 and "truncated" in r.json()["message"]
+        bomb = gzip.compress(b" " * (10 * 2**20))  # 10 kB that inflate to 10 MiB
+        assert len(bomb) < 64 * 1024
+        r = post_gzip(c, bomb, tokens.bike1)
+        assert r.status_code == 413 and "inflates" in r.json()["message"]
+        r = post_gzip(c, raw, tokens.bike1, encoding="br")
+        assert r.status_code == 415 and "gzip" in r.json()["message"]
+        assert c.get("/v1/customers", headers=tokens.analyst).json()["customers"] == []

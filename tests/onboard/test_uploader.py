@@ -248,3 +248,23 @@ def test_background_uploader_stops_on_a_refused_token(fleet, tmp_path: Path) -> 
     assert up.stop(grace_s=30) == 1
     assert up.error is not None and "401" in up.error
     assert any("upload stopped" in n for n in notices)
+
+
+def test_bodies_go_gzipped(tmp_path: Path) -> None:
+    import gzip
+
+    spool = Spool(tmp_path / "spool")
+    path = spool.put(make_log("bike-1", 0, 600))
+    seen: list[httpx.Request] = []
+
+    def script(request: httpx.Request) -> httpx.Response:
+        seen.append(request)
+        return httpx.Response(201, json={})
+
+    with Uploader("http://127.0.0.1:1", "t", transport=httpx.MockTransport(script)) as up:
+        original = path.read_bytes()
+        assert up.upload_spool(spool).left_in_spool == 0
+    (req,) = seen
+    assert req.headers["content-encoding"] == "gzip"
+    assert gzip.decompress(req.content) == original
+    assert len(req.content) < len(original) / 4
