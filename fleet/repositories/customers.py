@@ -38,9 +38,12 @@ def lock_or_create(s: Session, vehicle_id: str) -> Any:
     IMMEDIATE`` already holds the database's write lock.
     """
     dialect = s.get_bind().dialect.name
-    s.execute(_CREATE[dialect], {"vehicle_id": vehicle_id, **_NEW_CUSTOMER})
     stmt = _SELECT_FOR_UPDATE if dialect == "postgresql" else _SELECT
-    return s.execute(stmt, {"b_vehicle_id": vehicle_id}).one()
+    row = s.execute(stmt, {"b_vehicle_id": vehicle_id}).first()  # the common case
+    if row is None:
+        s.execute(_CREATE[dialect], {"vehicle_id": vehicle_id, **_NEW_CUSTOMER})
+        row = s.execute(stmt, {"b_vehicle_id": vehicle_id}).one()
+    return row
 
 
 def save_aggregate(s: Session, customer_id: int, values: dict[str, Any]) -> None:

@@ -2,23 +2,23 @@
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Any
 
 from sqlalchemy import Table, bindparam, func, select
-from sqlalchemy import insert as sql_insert
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from fleet.db.models import LogRow
 
-__all__ = ["by_log_id", "count", "documents_of_customer", "insert"]
+__all__ = ["by_log_id", "count", "documents_of_customer", "insert_new"]
 
 
 _T: Table = LogRow.__table__  # type: ignore[assignment]
 # built once (see fleet.repositories.customers)
 _BY_LOG_ID = select(_T.c.id, _T.c.body_sha256, _T.c.document).where(
     _T.c.log_id == bindparam("b_log_id"))
-_INSERT = sql_insert(_T)
+_INSERT_NEW = {"sqlite": sqlite.insert(_T).on_conflict_do_nothing().returning(_T.c.id),
+               "postgresql": postgresql.insert(_T).on_conflict_do_nothing().returning(_T.c.id)}
 
 
 def by_log_id(s: Session, log_id: str) -> Any:
@@ -26,14 +26,11 @@ def by_log_id(s: Session, log_id: str) -> Any:
     return s.execute(_BY_LOG_ID, {"b_log_id": log_id}).first()
 
 
-def insert(s: Session, *, log_id: str, customer_id: int, start_time: datetime,
-           duration_s: float, distance_m: float, records: int, curves: int, body_sha256: str,
-           document: bytes, received_at: datetime) -> None:
-    """Insert one log; a duplicate ``log_id`` raises IntegrityError."""
-    s.execute(_INSERT, {"log_id": log_id, "customer_id": customer_id, "start_time": start_time,
-                        "duration_s": duration_s, "distance_m": distance_m, "records": records,
-                        "curves": curves, "body_sha256": body_sha256, "document": document,
-                        "received_at": received_at})
+def insert_new(s: Session, **values: Any) -> bool:
+    """Insert one log unless its ``log_id`` is stored (then nothing changes); whether
+    it was inserted. One round trip where checking first and inserting took two."""
+    stmt = _INSERT_NEW[s.get_bind().dialect.name]
+    return s.execute(stmt, values).first() is not None
 
 
 def documents_of_customer(s: Session, customer_id: int) -> list[bytes]:

@@ -167,20 +167,21 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
         try:
             with db.write_session() as s:
                 customer = customer_repo.lock_or_create(s, vehicle_id)
-                existing = log_repo.by_log_id(s, log_id)
-                if existing is not None:
+                now = datetime.now(UTC)
+                if not log_repo.insert_new(
+                        s, log_id=log_id, customer_id=customer.id, start_time=start,
+                        duration_s=float(doc["duration_s"]), distance_m=float(doc["distance_m"]),
+                        records=len(doc["seconds"]), curves=len(doc["curves"]),
+                        body_sha256=body_sha256, document=stored, received_at=now):
+                    existing = log_repo.by_log_id(s, log_id)
+                    if existing is None:  # pragma: no cover - a conflict needs a stored row
+                        raise IntegrityError("log_id", None, Exception("vanished"))
                     if existing.body_sha256 == body_sha256 or _same(
                             decode_document(existing.document), doc, store_gps):
                         return IngestResult(log_id, vehicle_id, created=False)
                     raise LogConflict(
                         f"log {log_id} is already stored with other content; a log_id "
                         "names one log forever: classify again to get a new id")
-                now = datetime.now(UTC)
-                log_repo.insert(s, log_id=log_id, customer_id=customer.id, start_time=start,
-                                duration_s=float(doc["duration_s"]),
-                                distance_m=float(doc["distance_m"]),
-                                records=len(doc["seconds"]), curves=len(doc["curves"]),
-                                body_sha256=body_sha256, document=stored, received_at=now)
                 n_old, d_old = cells.decode(customer.cells)
                 first = customer.first_start_time
                 last = customer.last_start_time
