@@ -147,11 +147,12 @@ def bodies(n: int, n_templates: int = 8, gzipped: bool = False) -> list[bytes]:
     return out
 
 
-def _cpu_s(pid: int) -> tuple[float, float]:
+def _cpu_s(pid: int) -> tuple[float, float, float]:
     """CPU seconds (user + system) so far of the server process with its workers (its
-    process group), and of every PostgreSQL server process (0 on SQLite)."""
+    process group), of every PostgreSQL server process (0 on SQLite), and the
+    server's system (kernel) part."""
     tick = os.sysconf("SC_CLK_TCK")
-    server = database = 0.0
+    server = database = kernel = 0.0
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
@@ -165,9 +166,10 @@ def _cpu_s(pid: int) -> tuple[float, float]:
         # fields[2] is the process group: the server runs in its own session
         if int(fields[2]) == pid or int(entry) == pid:
             server += used
+            kernel += int(fields[12]) / tick
         elif comm.startswith("postgres"):
             database += used
-    return server, database
+    return server, database, kernel
 
 
 class RawClient:
@@ -185,12 +187,24 @@ class RawClient:
         self.writer: asyncio.StreamWriter | None = None
 
     async def post(self, body: bytes) -> int:
-        if self.writer is None:
-            self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
-        assert self.reader is not None
-        self.writer.write(self.head + str(len(body)).encode() + b"\r\n\r\n" + body)
-        await self.writer.drain()
-        status_line = await self.reader.readline()
+        # a keep-alive connection the server closed while idle answers nothing: send
+        # again on a new one (the server never saw the request)
+        for _ in range(2):
+            if self.writer is None:
+                self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
+            assert self.reader is not None
+            try:
+                self.writer.write(self.head + str(len(body)).encode() + b"\r\n\r\n" + body)
+                await self.writer.drain()
+                status_line = await self.reader.readline()
+            except ConnectionError:
+                status_line = b""
+            if status_line:
+                break
+            self.writer.close()
+            self.writer = None
+        else:
+            raise SystemExit("the server closed the connection twice without answering")
         length = 0
         while True:
             line = await self.reader.readline()
@@ -272,12 +286,13 @@ async def post_open_loop(base: str, token: str, payload: list[bytes],
 
 
 def _report(kind: str, how: str, n: int, wall: float, lat: list[float], gen_cpu: float,
-            cpu: tuple[float, float]) -> None:
+            cpu: tuple[float, float, float]) -> None:
     q = statistics.quantiles(lat, n=100)
     db = f", PostgreSQL {cpu[1] / n * 1e3:.1f} ms/log" if kind == "postgresql" else ""
     print(f"ingest {kind:<10} {how}: {n} logs in {wall:.1f} s = {n / wall:.1f} logs/s; "
           f"latency p50 {q[49] * 1e3:.0f} ms, p99 {q[98] * 1e3:.0f} ms; CPU: server "
-          f"{cpu[0] / n * 1e3:.1f} ms/log{db}, load generator {gen_cpu / n * 1e3:.1f} ms/log")
+          f"{cpu[0] / n * 1e3:.1f} ms/log ({cpu[2] / n * 1e3:.1f} in the kernel){db}, load "
+          f"generator {gen_cpu / n * 1e3:.1f} ms/log")
 
 
 def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, workers: int,
@@ -300,7 +315,8 @@ def bench_ingest(kind: str, pg_url: str | None, n_logs: int, clients: int, worke
                 lat = asyncio.run(run(chunk))
                 wall, gen_cpu = time.perf_counter() - t0, time.process_time() - c0
                 s1 = _cpu_s(pid)
-                _report(kind, how, n_logs, wall, lat, gen_cpu, (s1[0] - s0[0], s1[1] - s0[1]))
+                _report(kind, how, n_logs, wall, lat, gen_cpu,
+                        (s1[0] - s0[0], s1[1] - s0[1], s1[2] - s0[2]))
 
 
 def matrices() -> list[DamageMatrix]:
