@@ -7,9 +7,12 @@ lock the customer row with ``SELECT ... FOR UPDATE``. On SQLite the writer
 engine opens its transactions with ``BEGIN IMMEDIATE``: the write lock is
 taken before the first read, so two writers never read the same aggregate
 and a reader (deferred ``BEGIN``, WAL mode) is never blocked by a writer.
-Threads of one process queue for SQLite's write lock on a Python lock
-(fair and without polling). SQLite runs in WAL mode with ``synchronous=FULL`` by default, so a
-confirmed commit survives a power cut, not only a killed process.
+Writers queue for SQLite's write lock on a Python lock (the threads of one
+process) and an ``flock`` on ``<database>.writelock`` (the worker processes),
+both fair and without polling: SQLite's own busy handler sleeps up to 100 ms
+between tries, which showed as a latency tail with two workers. SQLite runs
+in WAL mode with ``synchronous=FULL`` by default, so a confirmed commit
+survives a power cut, not only a killed process.
 
 Imports SQLAlchemy, the standard library, :mod:`fleet.errors` and
 :mod:`fleet.settings`.
@@ -17,6 +20,7 @@ Imports SQLAlchemy, the standard library, :mod:`fleet.errors` and
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -30,6 +34,11 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from fleet.errors import FleetConfigError
 from fleet.settings import Settings
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: SQLite's busy handler alone
+    fcntl = None  # type: ignore[assignment]
 
 __all__ = ["Database", "normalise_url"]
 
@@ -95,10 +104,13 @@ class Database:
                                        f"{exc}; set MOTOPROFILE_DATA_DIR") from None
             self.engine = _sqlite_engine(self.url, settings, "BEGIN")
             self.write_engine = _sqlite_engine(self.url, settings, "BEGIN IMMEDIATE")
+            self._lock_path: Path | None = path.with_name(path.name + ".writelock")
         else:
             self.engine = create_engine(self.url, pool_size=settings.db_pool_size,
                                         max_overflow=10, pool_pre_ping=True)
             self.write_engine = self.engine
+            self._lock_path = None
+        self._lock_fd: int | None = None
         self._read = sessionmaker(self.engine, expire_on_commit=False)
         self._write = sessionmaker(self.write_engine, expire_on_commit=False)
         # SQLite's busy handler polls with sleeps of up to 100 ms, so many threads waiting
@@ -120,11 +132,28 @@ class Database:
             with self._write.begin() as s:
                 yield s
             return
-        with self._write_lock, self._write.begin() as s:
+        with self._write_lock, self._process_lock(), self._write.begin() as s:
             yield s
+
+    @contextmanager
+    def _process_lock(self) -> Iterator[None]:
+        """The write lock across worker processes (SQLite; a no-op without fcntl)."""
+        if fcntl is None or self._lock_path is None:
+            yield
+            return
+        if self._lock_fd is None:
+            self._lock_fd = os.open(self._lock_path, os.O_RDWR | os.O_CREAT, 0o600)
+        fcntl.flock(self._lock_fd, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
 
     def dispose(self) -> None:
         """Close every pooled connection."""
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
         self.engine.dispose()
         if self.write_engine is not self.engine:
             self.write_engine.dispose()
