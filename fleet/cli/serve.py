@@ -10,11 +10,13 @@ from fleet.cli._common import add_database_argument
 
 DESCRIPTION = """\
 Start the fleet HTTP API under /v1 (OpenAPI document at /openapi.json,
-interactive docs at /docs) and the dashboard at / (open http://HOST:PORT/ in
-a browser and enter an analyst token). With no options it runs on SQLite in the data
-directory and needs no set-up: the database is created and migrated on
-start. With --database postgresql://... it runs the same service on
-PostgreSQL with one worker process per core.
+interactive docs at /docs) and the dashboard at / (open http://HOST:PORT/
+in a browser and enter an analyst token). With no options it runs on SQLite
+in the data directory and needs no set-up: the database is created and
+migrated on start. With --database postgresql://... it runs the same service
+on PostgreSQL. Either way it starts one worker process per core (on SQLite
+the workers take turns for the write lock; parsing and checking a log, most
+of the work, runs in parallel).
 
 Then create a token: motoprofile fleet token create --scope admin
 Settings (body size limit, rate limit, CORS, GPS storage) come from
@@ -30,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="address to listen on (default: %(default)s; 0.0.0.0 for all)")
     p.add_argument("--port", type=int, default=8000, help="TCP port (default: %(default)s)")
     p.add_argument("--workers", type=int,
-                   help="worker processes (default: 1 on SQLite, one per core on PostgreSQL)")
+                   help="worker processes (default: one per core)")
     p.add_argument("--log-level", default="info",
                    choices=["critical", "error", "warning", "info", "debug"])
     return p
@@ -45,9 +47,8 @@ def run(args: argparse.Namespace) -> int:
     db = open_database(args)  # migrate once, before any worker starts
     url = db.url.render_as_string(hide_password=False)
     display = db.display_url()
-    dialect = db.dialect
     db.dispose()
-    workers = args.workers or (1 if dialect == "sqlite" else (os.cpu_count() or 1))
+    workers = args.workers or os.cpu_count() or 1
     if workers < 1:
         raise FleetConfigError("--workers must be at least 1")
     # workers are fresh processes: they read their settings from the environment
