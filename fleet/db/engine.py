@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import URL, make_url
-from sqlalchemy.exc import ArgumentError
+from sqlalchemy.exc import ArgumentError, DBAPIError
 from sqlalchemy.orm import Session, sessionmaker
 
 from fleet.errors import FleetConfigError
@@ -40,7 +40,9 @@ try:
 except ImportError:  # pragma: no cover - Windows: SQLite's busy handler alone
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["Database", "normalise_url"]
+__all__ = ["Database", "normalise_url", "retry_on_reconnect"]
+
+T = TypeVar("T")
 
 
 def normalise_url(url: str) -> URL:
@@ -88,6 +90,17 @@ def _sqlite_engine(url: URL, settings: Settings, begin: str) -> Engine:
     return engine
 
 
+def retry_on_reconnect(call: Callable[[], T]) -> T:
+    """``call()``, once more if it failed on a connection that had died (the database
+    restarted since the pool opened it): the pool is fresh then."""
+    try:
+        return call()
+    except DBAPIError as exc:
+        if not exc.connection_invalidated:
+            raise
+    return call()
+
+
 class Database:
     """The engines and session factories of one database."""
 
@@ -106,8 +119,12 @@ class Database:
             self.write_engine = _sqlite_engine(self.url, settings, "BEGIN IMMEDIATE")
             self._lock_path: Path | None = path.with_name(path.name + ".writelock")
         else:
+            # No pre-ping: it cost a round trip per checkout, two per posted log. A
+            # connection that died (a restarted server) fails its first statement;
+            # SQLAlchemy then drops the whole pool and callers retry once
+            # (DBAPIError.connection_invalidated, see retry_on_reconnect).
             self.engine = create_engine(self.url, pool_size=settings.db_pool_size,
-                                        max_overflow=10, pool_pre_ping=True)
+                                        max_overflow=10, pool_pre_ping=False)
             self.write_engine = self.engine
             self._lock_path = None
         self._lock_fd: int | None = None
@@ -118,6 +135,16 @@ class Database:
         self._write_lock = threading.Lock() if self.dialect == "sqlite" else None
         self.derived: dict[str, object] = {}
         """Per-process state that services derive from this database (e.g. score caches)."""
+
+    @contextmanager
+    def autocommit(self) -> Iterator[Connection]:
+        """A connection in autocommit mode for one-statement reads (a token lookup):
+        no BEGIN and COMMIT round trips on PostgreSQL."""
+        engine = self.engine
+        if self.dialect == "postgresql":
+            engine = engine.execution_options(isolation_level="AUTOCOMMIT")
+        with engine.connect() as conn:
+            yield conn
 
     @contextmanager
     def session(self) -> Iterator[Session]:

@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Any
 
-from sqlalchemy import select, update
+from sqlalchemy import Connection, Table, bindparam, select, update
 from sqlalchemy.orm import Session
 
 from fleet.db.models import TokenRow
 
-__all__ = ["by_hash", "insert", "list_all", "revoke"]
+__all__ = ["by_hash", "insert", "list_all", "lookup", "revoke"]
+
+_T: Table = TokenRow.__table__  # type: ignore[assignment]
+_LOOKUP = select(_T.c.id, _T.c.scope, _T.c.vehicle_id, _T.c.revoked_at).where(
+    _T.c.token_sha256 == bindparam("b_sha"))
 
 
 def insert(s: Session, token_sha256: str, scope: str, vehicle_id: str | None, label: str,
@@ -23,6 +28,12 @@ def insert(s: Session, token_sha256: str, scope: str, vehicle_id: str | None, la
 
 def by_hash(s: Session, token_sha256: str) -> TokenRow | None:
     return s.scalars(select(TokenRow).where(TokenRow.token_sha256 == token_sha256)).first()
+
+
+def lookup(conn: Connection, token_sha256: str) -> Any:
+    """``id, scope, vehicle_id, revoked_at`` of a token by its hash, or None (one
+    prebuilt statement: it runs on every request)."""
+    return conn.execute(_LOOKUP, {"b_sha": token_sha256}).first()
 
 
 def list_all(s: Session) -> list[TokenRow]:

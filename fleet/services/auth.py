@@ -23,8 +23,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from typing import Any
 
-from fleet.db.engine import Database
+from fleet.db.engine import Database, retry_on_reconnect
 from fleet.db.models import TokenRow
 from fleet.errors import Forbidden, InvalidDocument, NotAuthenticated, NotFound, RateLimited
 from fleet.repositories import tokens as repo
@@ -133,11 +134,16 @@ def authenticate(db: Database, token: str | None) -> Principal:
     if not token:
         raise NotAuthenticated("no token: send 'Authorization: Bearer <token>' (create one "
                                "with 'motoprofile fleet token create')")
-    with db.session() as s:
-        row = repo.by_hash(s, hash_token(token))
-        if row is None or row.revoked_at is not None:
-            raise NotAuthenticated("unknown or revoked token")
-        return Principal(row.id, row.scope, row.vehicle_id)
+    digest = hash_token(token)
+
+    def look() -> Any:
+        with db.autocommit() as conn:
+            return repo.lookup(conn, digest)
+
+    row = retry_on_reconnect(look)
+    if row is None or row.revoked_at is not None:
+        raise NotAuthenticated("unknown or revoked token")
+    return Principal(row.id, row.scope, row.vehicle_id)
 
 
 def list_tokens(db: Database) -> list[TokenInfo]:

@@ -38,7 +38,7 @@ try:
     import orjson
 except ImportError:  # pragma: no cover - orjson is a dependency; json is the fallback
     orjson = None  # type: ignore[assignment]
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import DBAPIError, IntegrityError
 
 from fleet import cells
 from fleet.db.engine import Database
@@ -203,9 +203,14 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
                 })
             return IngestResult(log_id, vehicle_id, created=True)
         except IntegrityError:
-            # another worker inserted the same log_id (or customer) between our
-            # check and our insert; the next round sees its row
+            # another worker inserted the same customer between our select and our
+            # insert; the next round sees its row
             if attempt == _RETRIES - 1:
+                raise
+        except DBAPIError as exc:
+            # a pooled connection had died (the database restarted): the pool is
+            # fresh now and nothing was written; anything else is the caller's 503
+            if not exc.connection_invalidated or attempt == _RETRIES - 1:
                 raise
     raise RuntimeError("unreachable: the last retry re-raises")  # pragma: no cover
 

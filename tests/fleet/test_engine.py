@@ -45,3 +45,43 @@ def test_a_sqlite_write_session_holds_the_process_lock(tmp_path: Path) -> None:
         assert not _locked(lock)
         assert s.execute(text("SELECT seq FROM change_counter")).scalar() == 1
     db.dispose()
+
+
+def _kill_pool_connections(db: Database) -> None:
+    """What a server restart does to the pool: every connection to the database dies
+    (killed from a connection outside the pool)."""
+    from .conftest import _pg_admin_connect
+
+    with _pg_admin_connect(db.url.render_as_string(hide_password=False)) as conn:
+        conn.execute("SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+                     "WHERE datname = current_database() AND pid <> pg_backend_pid()")
+
+
+def test_postgres_connections_that_died_are_replaced_without_an_error(request) -> None:
+    # no pool pre-ping (a round trip per checkout): a restarted server's dead connections
+    # fail once, SQLAlchemy drops the pool, and the service retries on a fresh one
+    import json
+
+    from sqlalchemy.exc import DBAPIError
+
+    from fleet.services.auth import Principal, authenticate, create_token
+    from fleet.services.ingest import ingest_log
+    from fleet.testing import make_log
+    from onboard.classified_log import to_json_dict
+
+    from .conftest import make_database
+
+    db = make_database("postgresql", Path("."), request)
+    token = create_token(db, "admin").token
+    assert authenticate(db, token).scope == "admin"
+    _kill_pool_connections(db)
+    with pytest.raises(DBAPIError) as info, db.autocommit() as conn:  # without the retry
+        conn.execute(text("SELECT 1"))
+    assert info.value.connection_invalidated
+    assert authenticate(db, token).scope == "admin"
+    _kill_pool_connections(db)
+    assert authenticate(db, token).scope == "admin"  # the retry took a fresh connection
+    _kill_pool_connections(db)
+    body = json.dumps(to_json_dict(make_log("bike-1", 0, 60))).encode()
+    assert ingest_log(db, body, Principal(0, "admin", None)).created
+    db.dispose()
