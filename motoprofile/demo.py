@@ -5,7 +5,9 @@
 3. simulates a fleet of customers drawn from personas: each is a motorcycle
    playing CAN frames of the demo DBC on a bus (python-can ``virtual`` by
    default) with an onboard unit attached that classifies live, records
-   MCAP, spools the classified log and uploads it;
+   MCAP, spools the classified log and uploads it (on a bus that stamps
+   frames on arrival, such as SocketCAN, in real time with the bike in a
+   child process: :mod:`motoprofile.playback`);
 4. ranks the customers and names the design-relevant one at a percentile;
 5. rebuilds that customer's track and speed profiles, simulates the loads
    for the expert rider and shortens the track to its damage-equivalent
@@ -14,22 +16,26 @@
 
 Everything runs through the same commands and APIs a user has: the fleet is
 a real uvicorn process, uploads go over HTTP, replay asks the fleet.
+
+Imports the standard library here; numpy, httpx and the onboard, fleet and
+replay commands inside the functions that need them.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import io
 import json
 import socket
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+
+from motoprofile.playback import FAST_SPEED_FACTOR, playback_for, ride_customer
 
 __all__ = ["add_parser", "run"]
 
@@ -43,14 +49,31 @@ classified log; the fleet ranks the customers by damage score and names the
 design-relevant customer; replay rebuilds that customer's roads as OpenCRG,
 OpenDRIVE and speed profiles, simulates the loads and finds the damage-
 equivalent short track. A report (HTML with plots) lands in --out.
+
+On python-can's virtual bus the frames keep their time stamps, so the rides
+play --speed-factor times faster than real time. SocketCAN (a real kernel,
+e.g. vcan0) and udp_multicast (kept on this machine's loopback) stamp frames
+on arrival, so there each bike is an 'onboard simulate' process playing in
+real time (--speed-factor 1; other factors are refused), and the demo takes
+as long as the rides do: size it with --customers and --hours.
+Damage-matrix cells are cached in $MOTOPROFILE_CACHE or ~/.cache/motoprofile.
 """
 
+EPILOG = """\
+examples:
+  motoprofile demo
+  motoprofile demo --customers 3 --hours 0.03 --seeds 1 --out small-demo
+  motoprofile demo --bus socketcan:vcan0 --customers 2 --hours 0.01 --seeds 1
+  motoprofile demo --bus udp_multicast:239.74.163.2 --customers 2 --hours 0.01
+"""
+
+#: Default speed factor on a bus that keeps the sender's time stamps (virtual).
 LOADS = ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="run the whole mission on embedded defaults (start here)",
-                       description=DESCRIPTION,
+                       description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="demo-out", metavar="DIR",
                    help="folder for the report and every file made (default: %(default)s)")
@@ -60,13 +83,20 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="riding per customer in hours (default: %(default)s = 9 min)")
     p.add_argument("--percentile", type=float, default=95.0,
                    help="design-relevant customer at this percentile (default: 95)")
-    p.add_argument("--bus", default="virtual",
-                   help="bus interface for the simulated motorcycles: virtual (default) or "
-                        "socketcan:vcan0 where the kernel has CAN")
-    p.add_argument("--speed-factor", type=float, default=400.0,
-                   help="play the rides this much faster than real time (default: 400)")
+    p.add_argument("--bus", default="virtual", metavar="INTERFACE[:CHANNEL]",
+                   help="bus for the simulated motorcycles: virtual (default, one channel per "
+                        "customer), socketcan:vcan0 where the kernel has CAN, or "
+                        "udp_multicast:GROUP on the loopback (customers ride one after the "
+                        "other, in real time)")
+    p.add_argument("--speed-factor", type=float, metavar="F",
+                   help="on the virtual bus: play the rides F times faster than real time "
+                        f"(default: {FAST_SPEED_FACTOR:g}); other buses play in real time (1)")
     p.add_argument("--seeds", type=int, default=3,
                    help="road seeds per damage-matrix cell (default: 3)")
+    p.add_argument("--executor", default="local:2", metavar="SPEC",
+                   help="where damage-matrix cells are simulated: local:N, serial (no "
+                        "process pool, e.g. where /dev/shm is missing) or dask://HOST:PORT "
+                        "(default: %(default)s)")
     p.add_argument("--seed", type=int, default=1, help="population seed (default: 1)")
     p.add_argument("--personas", metavar="FILE", help="personas TOML (default: the shipped set)")
     p.add_argument("--fleet-data", metavar="DIR",
@@ -91,13 +121,16 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _cli(*argv: str, capture: bool = False) -> str:
-    """Run a motoprofile command in a child process (as a user would)."""
-    res = subprocess.run([sys.executable, "-m", "motoprofile", *argv], check=False,
-                         capture_output=True, text=True)
-    if res.returncode != 0:
-        raise RuntimeError(f"motoprofile {' '.join(argv)} failed: {res.stderr.strip()}")
-    return res.stdout.strip() if capture else ""
+def _token(db: str, scope: str, *vehicle: str) -> str:
+    """``motoprofile fleet token create`` (in this process: one interpreter start less)."""
+    from motoprofile.cli import main as cli_main
+
+    argv = ["fleet", "token", "create", "--scope", scope, *vehicle, "--database", db]
+    with contextlib.redirect_stdout(io.StringIO()) as text:
+        status = cli_main(argv)
+    if status:
+        raise RuntimeError(f"motoprofile {' '.join(argv)} failed (status {status})")
+    return text.getvalue().strip()
 
 
 @contextlib.contextmanager
@@ -109,11 +142,14 @@ def _fleet(data_dir: Path, log_path: Path) -> Iterator[tuple[str, str]]:
     url = f"http://127.0.0.1:{port}"
     db = f"sqlite:///{data_dir / 'fleet.db'}"
     with open(log_path, "w") as log:
+        # one worker: a handful of bikes, and each worker start costs seconds (more on
+        # the emulated CPU of vcan-vm)
         proc = subprocess.Popen([sys.executable, "-m", "motoprofile", "fleet", "serve",
-                                 "--database", db, "--host", "127.0.0.1", "--port", str(port)],
+                                 "--database", db, "--host", "127.0.0.1", "--port", str(port),
+                                 "--workers", "1"],
                                 stdout=log, stderr=subprocess.STDOUT)
         try:
-            deadline = time.monotonic() + 60
+            deadline = time.monotonic() + 300  # generous: an emulated CPU starts it slowly
             while True:
                 with contextlib.suppress(httpx.HTTPError):
                     if httpx.get(f"{url}/v1/health", timeout=2).status_code == 200:
@@ -130,62 +166,6 @@ def _fleet(data_dir: Path, log_path: Path) -> Iterator[tuple[str, str]]:
                 proc.kill()
 
 
-def _ride_customer(k: int, vehicle_id: str, legs: list[Any], args: argparse.Namespace,
-                   work: Path, t0_s: float) -> dict[str, Any]:
-    """Simulate one motorcycle on a bus with an onboard unit attached; return its files."""
-    import numpy as np
-
-    from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP, load_dbc, load_signal_map
-    from onboard.can.live import BusReader, open_bus
-    from onboard.can.mcap_format import McapRecorder
-    from onboard.can.runner import LiveRunner
-    from onboard.can.session import RideSession
-    from onboard.can.synth import ride_frames
-    from onboard.cli.simulate import play_on_bus
-    from onboard.spool import Spool
-    from onboard.testing import scenario_ride
-    from onboard.vehicle import default_vehicle
-
-    vehicle = default_vehicle()
-    db = load_dbc(DEMO_DBC)
-    smap = load_signal_map(DEMO_SIGNAL_MAP, db)
-    ride = scenario_ride(vehicle, legs, seed=1000 * args.seed + k)
-    frames = ride_frames(ride, db, start_s=t0_s)
-    bus = args.bus if ":" in args.bus else f"{args.bus}:motoprofile-demo-{k}"
-    folder = work / vehicle_id
-    spool = Spool(folder / "spool")
-    recorder = McapRecorder(folder / "mcap")
-
-    def make_session(listeners: Any) -> RideSession:
-        return RideSession(db, smap, vehicle, fs_hz=200.0, max_gap_s=0.1, vehicle_id=vehicle_id,
-                           listeners=listeners)
-
-    options = {"preserve_timestamps": True} if bus.startswith("virtual") else {}
-    reader = BusReader(lambda: open_bus(bus, options)).start()
-    reader.wait_connected(10.0)
-    stop = threading.Event()
-    sender = threading.Thread(target=play_on_bus, args=(bus, options, frames,
-                                                        args.speed_factor), daemon=True)
-    try:
-        runner = LiveRunner(reader, make_session, spool=spool, recorder=recorder, once=True)
-        sender.start()
-        watchdog = threading.Timer(600.0, stop.set)
-        watchdog.start()
-        result = runner.run(stop)
-        watchdog.cancel()
-    finally:
-        reader.stop()
-        sender.join(5)
-    truth = ride.true_class
-    got = {}
-    for log in result.logs:
-        got = {int(r.t_s): r.road_class for r in log.seconds}
-    hits = [got.get(i) == "ABCDEFGH"[c] for i, c in enumerate(truth) if c >= 0 and got.get(i)]
-    return {"frames": result.frames, "dropped": result.dropped, "spool": folder / "spool",
-            "accuracy": float(np.mean(hits)) if hits else float("nan"),
-            "duration_s": ride.speed_mps.size / ride.fs_hz, "km": float(ride.distance_m[-1]) / 1e3}
-
-
 def run(args: argparse.Namespace) -> int:
     import httpx
     import numpy as np
@@ -193,10 +173,18 @@ def run(args: argparse.Namespace) -> int:
     from motoprofile.cli import main as cli_main
     from motoprofile.personas import draw_legs, load_personas
     from motoprofile.report import write_report
+    from onboard.can.live import af_can_available
     from onboard.errors import ConfigError
 
     if args.customers < 1 or args.hours <= 0 or not 0 < args.percentile <= 100:
         raise ConfigError("--customers >= 1, --hours > 0 and 0 < --percentile <= 100, please")
+    playback = playback_for(args.bus, args.speed_factor)
+    if playback.interface == "socketcan" and not (af_can := af_can_available())[0]:
+        raise ConfigError(f"--bus {args.bus}: {af_can[1]}; use --bus virtual, or run the demo "
+                          "where the kernel has CAN (e.g. inside vcan-vm)")
+    if playback.note:
+        print(f"motoprofile demo: {playback.note} (--speed-factor 1): the rides take "
+              f"{args.customers} x {args.hours * 60:.1f} min or more", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     step = _Step(6)
@@ -207,16 +195,13 @@ def run(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="motoprofile-demo-") as tmp, \
             _fleet(Path(args.fleet_data or tmp), out / "fleet.log") as (url, db):
         step(f"fleet service on {url} (SQLite in {tmp}); creating tokens")
-        admin = _cli("fleet", "token", "create", "--scope", "admin", "--database", db,
-                     capture=True)
-        analyst = _cli("fleet", "token", "create", "--scope", "analyst", "--database", db,
-                       capture=True)
+        admin, analyst = _token(db, "admin"), _token(db, "analyst")
         analyst_file = Path(tmp) / "analyst.token"
         analyst_file.write_text(analyst + "\n")
 
         step("damage-score matrices with the built-in model (cached after the first run)")
         status = cli_main(["replay", "damage-matrix", "-o", str(out / "matrices"), "--seeds",
-                           str(args.seeds), "--executor", "local:2"])
+                           str(args.seeds), "--executor", args.executor])
         if status:
             return status
         for load in LOADS:
@@ -225,17 +210,20 @@ def run(args: argparse.Namespace) -> int:
                           headers={"Authorization": f"Bearer {admin}"}, timeout=30)
             r.raise_for_status()
 
-        step(f"{args.customers} customers ride, each bike on a '{args.bus}' bus with an onboard "
-             "unit that classifies live, records MCAP and uploads")
+        where = (f"one after the other on {playback.bus(0)}" if playback.channel else
+                 f"each bike on its own '{playback.interface}' bus")
+        speed = (f"{playback.speed_factor:g}x real time" if playback.speed_factor != 1 else
+                 "in real time")
+        step(f"{args.customers} customers ride ({where}, {speed}) with an onboard unit that "
+             "classifies live, records MCAP and uploads")
         customers = []
         for k in range(args.customers):
             persona = personas[int(rng.choice(len(personas), p=shares / shares.sum()))]
             vehicle_id = f"demo-{k + 1:03d}-{persona.name}"
             legs = draw_legs(persona, rng, args.hours * 3600.0)
-            info = _ride_customer(k, vehicle_id, legs, args, out / "customers",
-                                  1.7e9 + 86400.0 * k)
-            token = _cli("fleet", "token", "create", "--scope", "vehicle", "--vehicle",
-                         vehicle_id, "--database", db, capture=True)
+            info = ride_customer(vehicle_id, legs, 1000 * args.seed + k, playback,
+                                 playback.bus(k), out / "customers", 1.7e9 + 86400.0 * k)
+            token = _token(db, "vehicle", "--vehicle", vehicle_id)
             token_file = Path(tmp) / f"{vehicle_id}.token"
             token_file.write_text(token + "\n")
             status = cli_main(["onboard", "upload", "--fleet", url, "--token-file",
@@ -243,9 +231,10 @@ def run(args: argparse.Namespace) -> int:
             if status:
                 return status
             customers.append({"vehicle_id": vehicle_id, "persona": persona.name, **info})
-            print(f"      {vehicle_id}: {info['km']:.1f} km, {info['frames']:,} frames "
-                  f"({info['dropped']} dropped), {100 * info['accuracy']:.1f} % of seconds "
-                  "classified as the true road", flush=True)
+            print(f"      {vehicle_id}: {info['km']:.1f} km in {info['duration_s']:.0f} s, "
+                  f"{info['frames']:,} of {info['sent']:,} frames ({info['dropped']} dropped), "
+                  f"{100 * info['accuracy']:.1f} % of seconds classified as the true road",
+                  flush=True)
 
         step(f"ranking at the {args.percentile:g}th percentile")
         rankings = {}

@@ -1,13 +1,16 @@
-"""``motoprofile demo`` end to end at a small size: the report agrees with the database."""
+"""``motoprofile demo``: end to end at a small size (the report agrees with the database),
+its playback rules per bus, and the real-time playback it uses on SocketCAN."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from motoprofile.cli import main
+from motoprofile.playback import FAST_SPEED_FACTOR, Playback, playback_for, ride_customer
 
 
 @pytest.mark.slow
@@ -52,3 +55,91 @@ def test_top_level_help(capsys) -> None:
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "demo" in out and "onboard" in out and "fleet" in out and "replay" in out
+
+
+def test_playback_rules_per_bus() -> None:
+    from onboard.errors import ConfigError
+
+    fast = playback_for("virtual", None)
+    assert (fast.speed_factor, fast.options, fast.note) == (
+        FAST_SPEED_FACTOR, {"preserve_timestamps": True}, "")
+    assert fast.bus(0) != fast.bus(1)  # one virtual channel per customer
+    assert playback_for("virtual", 25.0).speed_factor == 25.0
+    real = playback_for("socketcan:vcan0", None)
+    assert real.speed_factor == 1.0 and real.options == {} and "real time" in real.note
+    assert real.bus(0) == real.bus(1) == "socketcan:vcan0"  # one after the other
+    assert playback_for("socketcan:vcan0", 1.0) == real
+    with pytest.raises(ConfigError, match="stamps frames on arrival"):
+        playback_for("socketcan:vcan0", 400.0)
+    with pytest.raises(ConfigError, match="name the channel"):
+        playback_for("socketcan", None)
+    with pytest.raises(ConfigError, match="positive"):
+        playback_for("virtual", 0.0)
+
+
+def test_demo_refuses_a_fast_socketcan_playback(tmp_path: Path, capsys) -> None:
+    assert main(["demo", "--bus", "socketcan:vcan0", "--speed-factor", "10",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "stamps frames on arrival" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # refused before any work
+
+
+def test_real_time_playback_stamped_on_arrival_is_paced(tmp_path: Path) -> None:
+    """Real-time playback (speed factor 1, frames stamped by the bus when sent, as the kernel
+    does on SocketCAN) on python-can's virtual bus: the onboard unit receives every frame in
+    order, stamped by the bus and spread over the ride's own duration (at 400x it would be
+    squeezed into 1/400 of it), and classifies an uncompressed ride."""
+    from onboard.can.dbc import DEMO_DBC, load_dbc
+    from onboard.can.mcap_format import read_recording
+    from onboard.can.synth import ride_frames
+    from onboard.testing import Leg, scenario_ride
+    from onboard.vehicle import default_vehicle
+
+    legs, seed, t0_s = [Leg(10.0, "C", 4.0)], 4, 1.0e9  # t0: far from the wall clock
+    playback = Playback("virtual", "t-demo-real-time", {"preserve_timestamps": False}, 1.0)
+    info = ride_customer("rt-001", legs, seed, playback, playback.bus(0), tmp_path, t0_s)
+    ride = scenario_ride(default_vehicle(), legs, seed=seed)
+    due = ride_frames(ride, load_dbc(DEMO_DBC), start_s=t0_s)
+    got = read_recording(sorted((tmp_path / "rt-001" / "mcap").glob("*.mcap"))).frames
+    n = len(got)
+    assert info["sent"] == len(due) and info["dropped"] == 0 and info["frames"] == n
+    # Every frame up to "ignition off" (the rest of that second may be unread), in order.
+    assert int(np.searchsorted(due.t_s, t0_s + ride.speed_mps.size / ride.fs_hz)) <= n
+    np.testing.assert_array_equal(got.arbitration_id, due.arbitration_id[:n])
+    np.testing.assert_array_equal(got.data, due.data[:n])
+    # Stamped by the bus on arrival (wall clock), in order, spread like the ride.
+    assert abs(got.t_s[0] - t0_s) > 1e7
+    assert np.all(np.diff(got.t_s) >= 0)
+    due_span_s = float(due.t_s[n - 1] - due.t_s[0])
+    assert due_span_s > 5.0 and got.t_s[-1] - got.t_s[0] >= 0.9 * due_span_s
+    assert info["seconds"] >= int(due_span_s) - 1
+    assert len(list((tmp_path / "rt-001" / "spool").rglob("*.json*"))) == 1
+
+
+def test_bike_in_a_child_process_on_a_bus_that_stamps_on_arrival(tmp_path: Path) -> None:
+    """The path --bus socketcan:vcan0 takes, on udp_multicast over the loopback (frames
+    stamped on arrival too, across processes): the bike is an 'onboard simulate' child
+    that draws the same ride from the legs and seed, in real time; the unit classifies it
+    and the seconds match the truth."""
+    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
+    from onboard.can.dbc import DEMO_DBC, load_dbc
+    from onboard.can.mcap_format import read_recording
+    from onboard.can.synth import ride_frames
+    from onboard.testing import Leg, scenario_ride
+    from onboard.vehicle import default_vehicle
+
+    legs, seed = [Leg(100.0 / 3.0, "C", 7.7, 150.0)], 7
+    playback = playback_for("udp_multicast:239.74.163.17", None)
+    assert playback.options == {"loopback": True} and playback.speed_factor == 1.0
+    info = ride_customer("child-001", legs, seed, playback, playback.bus(0), tmp_path, 0.0)
+    due = ride_frames(scenario_ride(default_vehicle(), legs, seed=seed), load_dbc(DEMO_DBC),
+                      start_s=0.0)
+    got = read_recording(sorted((tmp_path / "child-001" / "mcap").glob("*.mcap"))).frames
+    n = len(got)
+    assert info["sent"] == len(due) and info["dropped"] == 0 and info["frames"] == n > 0
+    # The child drew exactly the parent's ride (legs passed as exact decimal text).
+    np.testing.assert_array_equal(got.arbitration_id, due.arbitration_id[:n])
+    np.testing.assert_array_equal(got.data, due.data[:n])
+    assert got.t_s[-1] - got.t_s[0] >= 0.9 * float(due.t_s[n - 1] - due.t_s[0])
+    assert info["seconds"] >= int(info["duration_s"]) - 1 and info["accuracy"] == 1.0
