@@ -11,7 +11,8 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install demo test lint typecheck pytest bench clean
 
-$(STAMP): pyproject.toml setup.py onboard/durability/_fourpoint.c replay/loads/_halfcar.c
+$(STAMP): pyproject.toml setup.py onboard/durability/_fourpoint.c replay/loads/_halfcar.c \
+		onboard/_records.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e '.[test]'

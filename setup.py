@@ -1,4 +1,5 @@
-"""Build hook for the compiled kernels (rainflow, load model); all metadata is in pyproject.toml.
+"""Build hook for the compiled kernels (rainflow, load model, classified-log records); all
+metadata is in pyproject.toml.
 
 The extension is optional: where no C compiler is available the package still
 installs and ``onboard.durability`` falls back to its pure-Python kernel,
@@ -20,6 +21,11 @@ setup(
             "onboard.durability._fourpoint",
             sources=["onboard/durability/_fourpoint.c"],
             extra_compile_args=_STRICT_FP,
+            optional=True,
+        ),
+        Extension(
+            "onboard._records",
+            sources=["onboard/_records.c"],
             optional=True,
         ),
         Extension(

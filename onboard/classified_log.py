@@ -55,6 +55,11 @@ from onboard.histograms import (
 )
 from onboard.vehicle import vehicle_fingerprint
 
+try:  # the one-pass record extractor, built at install (optional: _columns has a twin)
+    from onboard import _records  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - no C compiler at install
+    _records = None
+
 __all__ = [
     "LOG_ID_NAMESPACE",
     "SCHEMA",
@@ -428,7 +433,10 @@ def _problem_text(head: str, problems: list[str]) -> str:
 
 
 def _num(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+    try:
+        return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+    except OverflowError:  # an int beyond any double (json reads 1e400 as inf, 10**400 not)
+        return False
 
 
 def _count(x: Any) -> bool:
@@ -565,13 +573,20 @@ def _floats(col: tuple[Any, ...]) -> np.ndarray:
 def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
     """The records as columns when every record is valid, else None (no messages).
 
-    The common case of a one-hour log (3,600 records) costs about a millisecond this
-    way; only when it says no does the record-by-record check below run, to say
-    exactly what is wrong.
+    The common case of a one-hour log (3,600 records) costs about 2 ms this way, and
+    0.3 ms through the compiled one-pass extractor when it is built
+    (:func:`_columns_compiled`); only when they say no does the record-by-record check
+    below run, to say exactly what is wrong.
     """
     if not recs:
         empty = np.zeros(0)
         return _Columns(empty, empty, empty, np.zeros(0, dtype=int), empty, {})
+    if _records is not None and type(recs) is list:
+        compiled = _columns_compiled(recs, duration)
+        if compiled is not None:
+            return compiled
+        # no: the Python path below is the specification, and says no too (tested);
+        # it also reads mappings other than dict
     try:  # column by column: a third of the time of transposing rows
         t, dist, speed, klass, why = (tuple(map(key, recs)) for key in _RECORD_KEYS)
         try:  # curvature_1pm is optional, but every log motoprofile writes has it
@@ -587,14 +602,17 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
     kinds = set(klass)
     if not kinds <= _CLASS_INDEX.keys():
         return None
-    ta, da = np.array(t, dtype=float), np.array(dist, dtype=float)
+    try:
+        ta, da = np.array(t, dtype=float), np.array(dist, dtype=float)
+        sa, ca = _floats(speed), _floats(curv)
+    except OverflowError:  # an int beyond any double
+        return None
     if not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
         return None
     if duration is not None and ta[-1] + 1.0 > duration + _TOL_S:
         return None
     if not (np.all(np.isfinite(da)) and np.all(da >= 0)):
         return None
-    sa, ca = _floats(speed), _floats(curv)
     for col, xs in ((speed, sa), (curv, ca)):
         # NaN only where the record says null: a NaN number is as invalid as inf
         if (np.isinf(xs).any() or (xs < 0).any()
@@ -612,6 +630,28 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
         if any(not (isinstance(w, str) and _REASON_RE.match(w)) for w in unclassified):
             return None
     return _Columns(ta, da, sa, index, ca, dict(unclassified))
+
+
+def _columns_compiled(recs: list[Any], duration: float | None) -> _Columns | None:
+    """:func:`_columns` with the one-pass C extractor (:mod:`onboard._records`); the
+    range checks are the same numpy ones."""
+    n = len(recs)
+    ta, da, sa, ca = (np.empty(n) for _ in range(4))
+    index = np.empty(n, dtype=np.int64)
+    unclassified = _records.extract(recs, ta, da, sa, ca, index)
+    if unclassified is None:
+        return None
+    if not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
+        return None
+    if duration is not None and ta[-1] + 1.0 > duration + _TOL_S:
+        return None
+    if not (np.all(np.isfinite(da)) and np.all(da >= 0)):
+        return None
+    if (sa < 0).any() or (ca < 0).any():
+        return None
+    if any(not _REASON_RE.match(w) for w in unclassified):
+        return None
+    return _Columns(ta, da, sa, index, ca, unclassified)
 
 
 def _validate_seconds(recs: Any, duration: float | None, add: Any) -> _Columns | None:

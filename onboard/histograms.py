@@ -218,10 +218,21 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
-def _is_count(x: Any) -> bool:
-    if not _is_number(x) or not math.isfinite(x) or x < 0:
+def _is_distance(x: Any) -> bool:
+    if not _is_number(x):
         return False
-    return isinstance(x, int) or float(x).is_integer()
+    try:
+        return math.isfinite(x) and x >= 0
+    except OverflowError:  # an int beyond any double
+        return False
+
+
+def _is_count(x: Any) -> bool:
+    if not _is_number(x) or x < 0:
+        return False
+    if isinstance(x, int):
+        return x < 2**63  # a count the int64 tables hold
+    return math.isfinite(x) and x.is_integer() and x < 2.0**63
 
 
 def validate_histogram_json(d: Any, kind: str, where: str = "") -> list[str]:
@@ -273,7 +284,7 @@ def validate_histogram_json(d: Any, kind: str, where: str = "") -> list[str]:
             d["distance_m"],
             "distance_m",
             n_rows,
-            lambda x: _is_number(x) and math.isfinite(x) and x >= 0,
+            _is_distance,
             p,
             problems,
         )
@@ -311,10 +322,13 @@ def _matrix_ok_fast(m: list[Any], whole: bool) -> bool:
         return False
     if not set(map(type, itertools.chain.from_iterable(m))) <= _NUMBER_TYPES:
         return False
-    a = np.array(m, dtype=float)
+    try:
+        a = np.array(m, dtype=float)
+    except OverflowError:  # an int beyond any double
+        return False
     if not (np.all(np.isfinite(a)) and np.all(a >= 0)):
         return False
-    return not whole or bool(np.all(a == np.floor(a)))
+    return not whole or bool(np.all((a == np.floor(a)) & (a < 2.0**63)))
 
 
 def _check_matrix(

@@ -367,3 +367,79 @@ def test_summarise():
     assert "rejected frames: bad_crc 3" in text
     empty = summarise(make_log(seconds=(), curves=(), histograms=histograms_from_records(())))
     assert "no classified seconds" in empty and "curves: none" in empty
+
+
+_MUTATIONS = [
+    ("speed_mps", float("nan")), ("speed_mps", float("inf")), ("speed_mps", -1.0),
+    ("speed_mps", True), ("speed_mps", "12.5"), ("speed_mps", None), ("speed_mps", 12),
+    ("t_s", True), ("t_s", "3"), ("t_s", None), ("t_s", float("nan")), ("t_s", 10**400),
+    ("distance_m", -0.5), ("distance_m", None), ("distance_m", 2),
+    ("class", "Z"), ("class", "AB"), ("class", 1), ("class", "a"), ("class", None),
+    ("reason", "gap"), ("reason", 3), ("curvature_1pm", -0.1), ("curvature_1pm", 0.02),
+    ("curvature_1pm", float("nan")), ("curvature_1pm", False),
+    ("drop", "curvature_1pm"), ("drop", "reason"), ("drop", "t_s"), ("record", "not a dict"),
+]
+
+
+@pytest.mark.parametrize(("key", "value"), _MUTATIONS)
+def test_the_compiled_record_extractor_agrees_with_its_python_twin(key, value,
+                                                                   monkeypatch) -> None:
+    # onboard/_records.c is an optional kernel; the Python path in _columns is its
+    # specification: same documents accepted, same columns, same unclassified tally
+    import onboard.classified_log as cl
+    from fleet.testing import make_log as fleet_log
+
+    if cl._records is None:
+        pytest.skip("onboard._records is not built (no C compiler at install)")
+    doc = to_json_dict(fleet_log("bike-1", 0, 120, seed=3))
+    for i in (0, 7, 119):
+        rec = doc["seconds"][i]
+        if key == "drop":
+            rec.pop(value)
+        elif key == "record":
+            doc["seconds"][i] = value
+        else:
+            rec[key] = value
+    recs, duration = doc["seconds"], doc["duration_s"]
+    compiled = cl._columns_compiled(recs, duration)
+    monkeypatch.setattr(cl, "_records", None)
+    python = cl._columns(recs, duration)
+    assert (compiled is None) == (python is None), (key, value)
+    if python is not None:
+        assert compiled is not None
+        for name in ("t_s", "distance_m", "speed_mps", "class_index", "curvature_1pm"):
+            np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name))
+        assert compiled.unclassified == python.unclassified
+
+
+def test_huge_integers_are_refused_not_a_crash() -> None:
+    # json reads 1e400 as inf but 10**400 as an int no double holds
+    from fleet.testing import make_log as fleet_log
+
+    for where in ("t_s", "histograms.vertical.counts", "histograms.lateral.distance_m"):
+        doc = to_json_dict(fleet_log("bike-1", 0, 30))
+        if where == "t_s":
+            doc["seconds"][3]["t_s"] = 10**400
+        else:
+            _, kind, key = where.split(".")
+            doc["histograms"][kind][key][0][0] = 10**400
+        problems = validate_classified_log(doc)
+        assert problems and where.split(".")[-1] in problems[0], where
+
+
+def test_the_compiled_extractor_on_valid_logs_with_unclassified_seconds() -> None:
+    import onboard.classified_log as cl
+    from fleet.testing import make_log as fleet_log
+
+    if cl._records is None:
+        pytest.skip("onboard._records is not built (no C compiler at install)")
+    doc = to_json_dict(fleet_log("bike-1", 0, 600, seed=5))
+    for i in range(0, 600, 7):  # unclassified seconds with two reasons
+        doc["seconds"][i].update({"class": None, "reason": "gap" if i % 2 else "standstill"})
+    cols = cl._columns_compiled(doc["seconds"], doc["duration_s"])
+    assert cols is not None
+    from collections import Counter
+
+    want = Counter(r["reason"] for r in doc["seconds"] if r["class"] is None)
+    assert cols.unclassified == dict(want) and want["gap"] == 43
+    assert list(cols.class_index[::7]) == [-1] * len(range(0, 600, 7))
