@@ -9,7 +9,8 @@ benchmark posts.
 
 
 :func:`serve_in_thread` runs an app on 127.0.0.1 with uvicorn for tests
-that need a real server (uploader, concurrency).
+that need a real server (uploader, concurrency); :func:`serve_sqlite` does so
+for a fresh service on a new SQLite database in a folder.
 
 Imports numpy, the standard library, :mod:`onboard` (and uvicorn when serving).
 """
@@ -37,7 +38,7 @@ from onboard.classified_log import (
 from onboard.curves import Curve
 from onboard.histograms import ROAD_CLASSES
 
-__all__ = ["T0", "make_log", "serve_in_thread"]
+__all__ = ["T0", "make_log", "serve_in_thread", "serve_sqlite"]
 
 T0 = datetime(2026, 5, 1, 8, 0, tzinfo=UTC)
 """Start time of the first log of a vehicle in :func:`make_log`."""
@@ -115,3 +116,27 @@ def serve_in_thread(app: Any) -> Iterator[str]:
     finally:
         server.should_exit = True
         thread.join(timeout=20.0)
+
+
+@contextmanager
+def serve_sqlite(folder: Any) -> Iterator[tuple[str, Any]]:
+    """A real fleet service on a new, migrated SQLite database in ``folder`` (rate limit
+    off); yields its base URL and the :class:`fleet.db.engine.Database`."""
+    from pathlib import Path
+
+    from fleet.api.deps import get_database
+    from fleet.app import create_app
+    from fleet.db.engine import Database
+    from fleet.db.migrate import upgrade
+    from fleet.settings import Settings
+
+    db = Database(Settings(database_url=f"sqlite:///{Path(folder)}/fleet.sqlite3"))
+    upgrade(db)
+    app = create_app(Settings(database_url="sqlite:////nonexistent/configured.sqlite3",
+                              rate_limit_per_s=0))
+    app.dependency_overrides[get_database] = lambda: db
+    try:
+        with serve_in_thread(app) as url:
+            yield url, db
+    finally:
+        db.dispose()

@@ -28,13 +28,9 @@ from typing import Any
 import httpx
 import pytest
 
-from fleet.api.deps import get_database
-from fleet.app import create_app
 from fleet.db.engine import Database
-from fleet.db.migrate import upgrade
 from fleet.services.auth import create_token
-from fleet.settings import Settings
-from fleet.testing import make_log, serve_in_thread
+from fleet.testing import make_log, serve_sqlite
 from onboard.classified_log import to_json_dict
 from onboard.damage_matrix import DamageMatrix
 from onboard.damage_matrix import to_json_dict as matrix_json
@@ -90,13 +86,7 @@ class Fleet:
 
 @pytest.fixture(scope="module")
 def fleet(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Fleet]:
-    path = tmp_path_factory.mktemp("dashboard")
-    db = Database(Settings(database_url=f"sqlite:///{path}/fleet.sqlite3"))
-    upgrade(db)
-    app = create_app(Settings(database_url="sqlite:////nonexistent/configured.sqlite3",
-                              rate_limit_per_s=0))
-    app.dependency_overrides[get_database] = lambda: db
-    with serve_in_thread(app) as url:
+    with serve_sqlite(tmp_path_factory.mktemp("dashboard")) as (url, db):
         f = Fleet(url, db)
         f.seed()
         yield f

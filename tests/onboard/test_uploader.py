@@ -11,13 +11,8 @@ from pathlib import Path
 import httpx
 import pytest
 
-from fleet.api.deps import get_database
-from fleet.app import create_app
-from fleet.db.engine import Database
-from fleet.db.migrate import upgrade
 from fleet.services.auth import create_token
-from fleet.settings import Settings
-from fleet.testing import make_log, serve_in_thread
+from fleet.testing import make_log, serve_sqlite
 from motoprofile.cli import main
 from onboard.classified_log import to_json_dict
 from onboard.errors import ConfigError
@@ -27,14 +22,8 @@ from onboard.uploader import Uploader, UploadPolicy, read_token_file, retry_afte
 
 @pytest.fixture
 def fleet(tmp_path: Path):
-    db = Database(Settings(database_url=f"sqlite:///{tmp_path}/fleet.sqlite3"))
-    upgrade(db)
-    app = create_app(Settings(database_url="sqlite:////nonexistent/x.sqlite3",
-                              rate_limit_per_s=0))
-    app.dependency_overrides[get_database] = lambda: db
-    with serve_in_thread(app) as url:
-        yield url, db
-    db.dispose()
+    with serve_sqlite(tmp_path) as served:
+        yield served
 
 
 def test_uploads_against_the_real_service(fleet, tmp_path: Path) -> None:

@@ -193,25 +193,15 @@ def test_kill_9_loses_at_most_seconds_and_restarts_in_a_new_file(tmp_path: Path)
 
 
 def test_run_with_fleet_uploads_the_ride(tmp_path: Path, capsys) -> None:
-    from fleet.api.deps import get_database
-    from fleet.app import create_app
-    from fleet.db.engine import Database
-    from fleet.db.migrate import upgrade
     from fleet.services.auth import create_token
-    from fleet.settings import Settings
-    from fleet.testing import serve_in_thread
+    from fleet.testing import serve_sqlite
     from onboard.can.dbc import load_dbc
 
-    db = Database(Settings(database_url=f"sqlite:///{tmp_path}/fleet.sqlite3"))
-    upgrade(db)
-    app = create_app(Settings(database_url="sqlite:////nonexistent/x.sqlite3",
-                              rate_limit_per_s=0))
-    app.dependency_overrides[get_database] = lambda: db
-    token_file = tmp_path / "bike.token"
-    token_file.write_text(create_token(db, "vehicle", "bike-8").token + "\n")
     ride = scenario_ride(default_vehicle(), [Leg(150, "C", 10.0)], seed=8)
     frames = ride_frames(ride, load_dbc(DEMO_DBC), start_s=1777624200.0)
-    with serve_in_thread(app) as url:
+    with serve_sqlite(tmp_path) as (url, db):
+        token_file = tmp_path / "bike.token"
+        token_file.write_text(create_token(db, "vehicle", "bike-8").token + "\n")
         _send_when_listened("run-fleet", frames)
         assert main(["onboard", "run", "--bus", "virtual:run-fleet", "--once", "--spool",
                      str(tmp_path / "spool"), "--no-record", "--json", "--quiet",
@@ -226,7 +216,6 @@ def test_run_with_fleet_uploads_the_ride(tmp_path: Path, capsys) -> None:
         admin = create_token(db, "analyst").token
         r = httpx.get(f"{url}/v1/customers/bike-8", headers={"Authorization": f"Bearer {admin}"})
         assert r.status_code == 200 and r.json()["logs"] == 1
-    db.dispose()
     # --fleet without a token is a usage error that says what is missing
     assert main(["onboard", "run", "--bus", "virtual:x", "--fleet", "http://127.0.0.1:1"]) == 2
     assert "--token-file" in capsys.readouterr().err
