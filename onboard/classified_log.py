@@ -570,6 +570,17 @@ def _floats(col: tuple[Any, ...]) -> np.ndarray:
     return np.array([math.nan if x is None else x for x in col], dtype=float)
 
 
+def _times_and_distances_ok(t_s: np.ndarray, distance_m: np.ndarray,
+                            duration_s: float | None) -> bool:
+    """Finite start times from 0, strictly increasing, the last second ending within
+    ``duration_s``; finite distances >= 0 (both extractors check the same)."""
+    if not (np.all(np.isfinite(t_s)) and t_s[0] >= 0 and np.all(np.diff(t_s) > 0)):
+        return False
+    if duration_s is not None and t_s[-1] + 1.0 > duration_s + _TOL_S:
+        return False
+    return bool(np.all(np.isfinite(distance_m)) and np.all(distance_m >= 0))
+
+
 def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
     """The records as columns when every record is valid, else None (no messages).
 
@@ -607,11 +618,7 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
         sa, ca = _floats(speed), _floats(curv)
     except OverflowError:  # an int beyond any double
         return None
-    if not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
-        return None
-    if duration is not None and ta[-1] + 1.0 > duration + _TOL_S:
-        return None
-    if not (np.all(np.isfinite(da)) and np.all(da >= 0)):
+    if not _times_and_distances_ok(ta, da, duration):
         return None
     for col, xs in ((speed, sa), (curv, ca)):
         # NaN only where the record says null: a NaN number is as invalid as inf
@@ -641,11 +648,7 @@ def _columns_compiled(recs: list[Any], duration: float | None) -> _Columns | Non
     unclassified = _records.extract(recs, ta, da, sa, ca, index)
     if unclassified is None:
         return None
-    if not (np.all(np.isfinite(ta)) and ta[0] >= 0 and np.all(np.diff(ta) > 0)):
-        return None
-    if duration is not None and ta[-1] + 1.0 > duration + _TOL_S:
-        return None
-    if not (np.all(np.isfinite(da)) and np.all(da >= 0)):
+    if not _times_and_distances_ok(ta, da, duration):
         return None
     if (sa < 0).any() or (ca < 0).any():
         return None
