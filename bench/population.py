@@ -34,19 +34,6 @@ REPLICATES = 2_000
 PERCENTILES = (50.0, 95.0, 99.0)
 N_RESAMPLE = 50
 
-_: float | None = None
-# thesis Table 4.6 (median damage scores of fz_front, rows A..H); None = special/misuse load
-TABLE_4_6: list[list[float | None]] = [
-    [0.00, 0.04, 0.23, 0.25, 0.33, 0.96, 1.18, 2.44, 3.35, 3.96, 10, 10],
-    [0.02, 1.00, 6.84, 6.82, 13, 38, 71, 99, 114, 157, 302, 175],
-    [0.38, 35, 151, 210, 422, 628, 896, 914, 1146, 709, 1358, 1234],
-    [6.63, 598, 2096, 2407, 4056, 4271, 4509, 7289, 7649, 7563, _, _],
-    [268, 4367, 10840, _, _, _, _, _, _, _, _, _],
-    [833, 10981, _, _, _, _, _, _, _, _, _, _],
-    [12292, 14415, _, _, _, _, _, _, _, _, _, _],
-    [_, _, _, _, _, _, _, _, _, _, _, _],
-]
-
 
 def main() -> None:
     from fleet.population._reference import customer_scores
@@ -55,12 +42,13 @@ def main() -> None:
     from fleet.population.report import build_report
     from fleet.population.sampling import draw_population
     from fleet.population.scores import score_population
-    from onboard.damage_matrix import DamageMatrix
+    from onboard.damage_matrix import TABLE_4_6_FZ_FRONT, DamageMatrix
 
     personas = load_personas()
     matrices = [(DamageMatrix.from_array(name, "vertical",
                                          [[None if x is None else x * f for x in row]
-                                          for row in TABLE_4_6], source="bench"), "bench")
+                                          for row in TABLE_4_6_FZ_FRONT], source="bench"),
+                 "bench")
                 for name, f in (("fz_front_n", 1.0), ("fz_rear_n", 0.8), ("fs_front_n", 0.6),
                                 ("fs_rear_n", 0.5))]
     only = [m for m, _o in matrices]

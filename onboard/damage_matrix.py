@@ -59,6 +59,7 @@ __all__ = [
     "LOAD_NAME_RE",
     "SCHEMA",
     "STATISTICS",
+    "TABLE_4_6_FZ_FRONT",
     "DamageMatrix",
     "DamageScores",
     "damage_scores",
@@ -72,6 +73,22 @@ __all__ = [
 SCHEMA = "motoprofile.damage-matrix/1"
 KINDS = ("vertical", "lateral")
 STATISTICS = ("median", "min", "max")
+
+_: None = None
+TABLE_4_6_FZ_FRONT: tuple[tuple[float | None, ...], ...] = (
+    (0.00, 0.04, 0.23, 0.25, 0.33, 0.96, 1.18, 2.44, 3.35, 3.96, 10, 10),
+    (0.02, 1.00, 6.84, 6.82, 13, 38, 71, 99, 114, 157, 302, 175),
+    (0.38, 35, 151, 210, 422, 628, 896, 914, 1146, 709, 1358, 1234),
+    (6.63, 598, 2096, 2407, 4056, 4271, 4509, 7289, 7649, 7563, _, _),
+    (268, 4367, 10840, _, _, _, _, _, _, _, _, _),
+    (833, 10981, _, _, _, _, _, _, _, _, _, _),
+    (12292, 14415, _, _, _, _, _, _, _, _, _, _),
+    (_, _, _, _, _, _, _, _, _, _, _, _),
+)
+"""Thesis Table 4.6: median damage scores of F_Z,ft normalised to class B at 10 m/s,
+rows A..H x speed bins 5..60 m/s; None where the load is special or misuse (Fig. 4.10).
+The example matrix of the API documentation and the benchmarks."""
+del _
 LOAD_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]{0,63}$")
 """A load name: a letter, then up to 63 letters, digits, ``_ . -`` (it is a URL path part)."""
 

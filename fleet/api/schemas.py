@@ -16,6 +16,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from onboard.damage_matrix import TABLE_4_6_FZ_FRONT
+
 __all__ = [
     "CLASSIFIED_LOG_SCHEMA",
     "CustomerDetailPublic",
@@ -109,16 +111,7 @@ CLASSIFIED_LOG_SCHEMA: dict[str, Any] = {
 _TABLE_4_6: dict[str, Any] = {
     "schema": "motoprofile.damage-matrix/1", "load": "fz_front_n", "kind": "vertical",
     "rows": list("ABCDEFGH"), "speed_bins_mps": list(range(5, 65, 5)),
-    "values": [  # thesis Table 4.6, rows A..H; null: special/misuse loads (Fig. 4.10)
-        [0.00, 0.04, 0.23, 0.25, 0.33, 0.96, 1.18, 2.44, 3.35, 3.96, 10, 10],
-        [0.02, 1.00, 6.84, 6.82, 13, 38, 71, 99, 114, 157, 302, 175],
-        [0.38, 35, 151, 210, 422, 628, 896, 914, 1146, 709, 1358, 1234],
-        [6.63, 598, 2096, 2407, 4056, 4271, 4509, 7289, 7649, 7563, None, None],
-        [268, 4367, 10840, None, None, None, None, None, None, None, None, None],
-        [833, 10981, None, None, None, None, None, None, None, None, None, None],
-        [12292, 14415, None, None, None, None, None, None, None, None, None, None],
-        [None] * 12,
-    ],
+    "values": [list(row) for row in TABLE_4_6_FZ_FRONT],
     "statistic": "median", "source": "thesis Table 4.6 (F_Z,ft, normalised to B at 10 m/s)",
 }
 

@@ -35,6 +35,14 @@ TABLE_4_6 = [
     [12292, 14415, _, _, _, _, _, _, _, _, _, _],
     [_, _, _, _, _, _, _, _, _, _, _, _],
 ]
+
+
+def test_the_shipped_table_4_6_is_the_thesis_table() -> None:
+    from onboard.damage_matrix import TABLE_4_6_FZ_FRONT
+
+    assert [list(r) for r in TABLE_4_6_FZ_FRONT] == TABLE_4_6
+
+
 # thesis Table 4.8, n_ij(k) of the measured ride, rows A..H
 TABLE_4_8 = [
     [1, 4, 14, 10, 25, 22, 19, 1, 0, 0, 0, 0],
