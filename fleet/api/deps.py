@@ -60,7 +60,7 @@ class FleetState:
                 self._database = Database(self.settings)
             return self._database
 
-    def warm_ranking_in_background(self, db: Database | None = None) -> threading.Thread:
+    def warm_ranking_in_background(self, db: Database | None = None) -> None:
         """Fill the ranking cache of ``db`` (default: the configured database) in a daemon
         thread (see :func:`warm_cache`); a ranking asked for meanwhile waits for it
         instead of reading everyone a second time."""
@@ -75,9 +75,7 @@ class FleetState:
             self.ranking_warmup_s = time.perf_counter() - started
             _log.info("ranking cache warm: %d customers in %.1f s", n, self.ranking_warmup_s)
 
-        thread = threading.Thread(target=warm, name="warm-ranking", daemon=True)
-        thread.start()
-        return thread
+        threading.Thread(target=warm, name="warm-ranking", daemon=True).start()
 
     def close(self) -> None:
         with self._lock:

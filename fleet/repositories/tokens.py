@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session
 
 from fleet.db.models import TokenRow
 
-__all__ = ["by_hash", "insert", "list_all", "lookup", "revoke"]
+__all__ = ["insert", "list_all", "lookup", "revoke"]
 
 _T: Table = TokenRow.__table__  # type: ignore[assignment]
 _LOOKUP = select(_T.c.id, _T.c.scope, _T.c.vehicle_id, _T.c.revoked_at).where(
@@ -24,10 +24,6 @@ def insert(s: Session, token_sha256: str, scope: str, vehicle_id: str | None, la
     s.add(row)
     s.flush()
     return row
-
-
-def by_hash(s: Session, token_sha256: str) -> TokenRow | None:
-    return s.scalars(select(TokenRow).where(TokenRow.token_sha256 == token_sha256)).first()
 
 
 def lookup(conn: Connection, token_sha256: str) -> Any:
