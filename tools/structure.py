@@ -50,6 +50,7 @@ import sys
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 #: Directories at the root that are never production packages.
 NOT_PACKAGES = frozenset({"tests", "bench", "tools", "docs", "build", "dist"})
@@ -280,7 +281,7 @@ def shortest_cycle(graph: dict[str, set[str]], component: list[str]) -> list[str
     return component  # not reached for a real component
 
 
-def analyse(root: Path) -> dict[str, object]:
+def analyse(root: Path) -> dict[str, Any]:
     """The structure report of the tree at ``root`` as a JSON-ready dict."""
     packages = find_packages(root)
     modules = module_files(root, packages)
@@ -306,7 +307,7 @@ def analyse(root: Path) -> dict[str, object]:
             first_edge[key] = imp
     for module in modules:
         graph.setdefault(module, set())
-    cycles = []
+    cycles: list[dict[str, Any]] = []
     for component in strongly_connected(graph):
         example = shortest_cycle(graph, component)
         edges = [first_edge[(a, b)] for a, b in itertools.pairwise(example)]
@@ -317,12 +318,12 @@ def analyse(root: Path) -> dict[str, object]:
                        "names": list(e.names), "lazy": e.lazy} for e in edges],
         })
 
-    private: list[dict[str, object]] = []
-    helpers: list[dict[str, object]] = []
-    layers: list[dict[str, object]] = []
-    cli: list[dict[str, object]] = []
+    private: list[dict[str, Any]] = []
+    helpers: list[dict[str, Any]] = []
+    layers: list[dict[str, Any]] = []
+    cli: list[dict[str, Any]] = []
     for imp in imports:
-        record = {"importer": imp.importer, "line": imp.line, "target": imp.target,
+        record: dict[str, Any] = {"importer": imp.importer, "line": imp.line, "target": imp.target,
                   "names": list(imp.names), "lazy": imp.lazy}
         src, dst = _top(imp.importer), _top(imp.target)
         if src != dst:
@@ -369,7 +370,7 @@ def analyse(root: Path) -> dict[str, object]:
     }
 
 
-def _edge_text(record: dict[str, object]) -> str:
+def _edge_text(record: dict[str, Any]) -> str:
     names = record["names"]
     what = f"from {record['target']} import {', '.join(names)}" if names else \
         f"import {record['target']}"
@@ -377,29 +378,29 @@ def _edge_text(record: dict[str, object]) -> str:
     return f"{record['importer']}:{record['line']}  {what}{lazy}"
 
 
-def render(report: dict[str, object]) -> str:
+def render(report: dict[str, Any]) -> str:
     out: list[str] = []
-    modules: dict[str, int] = report["modules"]  # type: ignore[assignment]
+    modules: dict[str, int] = report["modules"]
     out.append("modules per package")
     for name, count in modules.items():
         out.append(f"  {'  ' * name.count('.')}{name:<{40 - 2 * name.count('.')}} {count:>4}")
-    summary: dict[str, int] = report["summary"]  # type: ignore[assignment]
+    summary: dict[str, int] = report["summary"]
     out.append(f"  {'total':<40} {summary['modules']:>4}")
 
-    cycles: list[dict[str, list]] = report["cycles"]  # type: ignore[assignment]
+    cycles: list[dict[str, Any]] = report["cycles"]
     out.append("")
     out.append(f"import cycles: {len(cycles)} "
                f"({summary['modules_in_cycles']} modules in them)")
     for c in cycles:
         out.append(f"  {len(c['modules'])} modules: {', '.join(c['modules'])}")
         out.append(f"    e.g. {' -> '.join(c['example'])}")
-        out.extend(f"      {_edge_text(e)}" for e in c["edges"])  # type: ignore[arg-type]
+        out.extend(f"      {_edge_text(e)}" for e in c["edges"])
 
     for key, title in (("private_cross_package_imports", "private cross-package imports"),
                        ("test_helper_imports", "test-helper imports from production code"),
                        ("layer_breaches", "layer breaches"),
                        ("library_imports_of_cli", "library code importing CLI code")):
-        records: list[dict[str, object]] = report[key]  # type: ignore[assignment]
+        records: list[dict[str, Any]] = report[key]
         out.append("")
         out.append(f"{title}: {len(records)}")
         out.extend(f"  {_edge_text(r)}" for r in records)
@@ -425,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     report = analyse(args.root.resolve())
     print(json.dumps(report, indent=2) if args.json else render(report))
-    summary: dict[str, int] = report["summary"]  # type: ignore[assignment]
+    summary: dict[str, int] = report["summary"]
     broken = sum(v for k, v in summary.items() if k not in ("modules", "modules_in_cycles"))
     return 1 if args.check and broken else 0
 
