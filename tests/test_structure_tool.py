@@ -98,13 +98,24 @@ def test_layer_breach_and_check_exit_status(tmp_path: Path) -> None:
         "onboard/base.py": "import fleet.top\n",
         "fleet/__init__.py": "",
         "fleet/top.py": "x = 1\n",
+        # Inside fleet: a router querying a repository; a service using one is fine.
+        "fleet/api/__init__.py": "",
+        "fleet/api/health.py": "from fleet.repositories import logs\n",
+        "fleet/services/__init__.py": "",
+        "fleet/services/ingest.py": "from fleet.repositories.logs import insert\n",
+        "fleet/repositories/__init__.py": "",
+        "fleet/repositories/logs.py": "def insert():\n    pass\n",
     })
     done = run("--root", str(tmp_path), "--json", "--check")
     assert done.returncode == 1
     breaches = json.loads(done.stdout)["layer_breaches"]
-    assert [(b["importer"], b["target"]) for b in breaches] == [("onboard.base", "fleet.top")]
+    assert [(b["importer"], b["target"]) for b in breaches] == [
+        ("fleet.api.health", "fleet.repositories.logs"),
+        ("onboard.base", "fleet.top"),
+    ]
 
     (tmp_path / "onboard" / "base.py").write_text("x = 2\n")
+    (tmp_path / "fleet" / "api" / "health.py").write_text("from fleet.services import ingest\n")
     assert run("--root", str(tmp_path), "--check").returncode == 0
 
 

@@ -25,7 +25,8 @@ It reads every ``*.py`` file of the top-level packages (directories with an
   :data:`LAYERS` (docs/architecture.md "Packages and what they may
   import") does not allow. ``<package>.__main__`` (``python -m onboard``)
   is an entry point that hands over to ``motoprofile.cli`` by design and is
-  not checked;
+  not checked. Also the imports inside a package that :data:`FORBIDDEN`
+  names (the fleet's layering: a router never queries the database);
 - **library code importing CLI code**: a module outside the command layer
   (no ``cli`` component, not ``__main__``) importing one inside it
   (``motoprofile.playback`` taking ``play_on_bus`` from
@@ -75,6 +76,21 @@ LAYERS: dict[str, frozenset[str]] = {
     "replay": frozenset({"onboard"}),
     "motoprofile": frozenset({"onboard", "fleet", "replay"}),
 }
+
+
+#: Imports forbidden inside a package: (importer prefix, target prefix, the rule).
+#: fleet's layering (fleet/__init__.py): cli -> app -> api -> services -> repositories -> db.
+FORBIDDEN: tuple[tuple[str, str, str], ...] = (
+    ("fleet.api", "fleet.repositories", "a router never queries: call a service"),
+    ("fleet.services", "fleet.api", "a service knows nothing of HTTP"),
+    ("fleet.repositories", "fleet.services", "a repository is below the services"),
+    ("fleet.repositories", "fleet.api", "a repository knows nothing of HTTP"),
+    ("fleet.db", "fleet.repositories", "the tables are below the repositories"),
+)
+
+
+def _under(module: str, prefix: str) -> bool:
+    return module == prefix or module.startswith(prefix + ".")
 
 
 @dataclass(frozen=True)
@@ -323,8 +339,9 @@ def analyse(root: Path) -> dict[str, Any]:
     layers: list[dict[str, Any]] = []
     cli: list[dict[str, Any]] = []
     for imp in imports:
-        record: dict[str, Any] = {"importer": imp.importer, "line": imp.line, "target": imp.target,
-                  "names": list(imp.names), "lazy": imp.lazy}
+        record: dict[str, Any] = {"importer": imp.importer, "line": imp.line,
+                                  "target": imp.target, "names": list(imp.names),
+                                  "lazy": imp.lazy}
         src, dst = _top(imp.importer), _top(imp.target)
         if src != dst:
             private_parts = [p for p in imp.target.split(".") if _is_private(p)]
@@ -335,6 +352,9 @@ def analyse(root: Path) -> dict[str, Any]:
             if src in LAYERS and dst in LAYERS and dst not in LAYERS[src] and not entry_point:
                 layers.append({**record, "rule": f"{src} may import only "
                                f"{', '.join(sorted(LAYERS[src])) or 'no other package'}"})
+        for importer, target, rule in FORBIDDEN:
+            if _under(imp.importer, importer) and _under(imp.target, target):
+                layers.append({**record, "rule": rule})
         if _is_cli(imp.target) and not _is_cli(imp.importer):
             cli.append(record)
         importer_is_helper = imp.importer in helper_modules
@@ -353,6 +373,7 @@ def analyse(root: Path) -> dict[str, Any]:
         "imports": len(imports),
         "test_helpers": list(TEST_HELPERS),
         "layers": {k: sorted(v) for k, v in LAYERS.items()},
+        "forbidden": [list(f) for f in FORBIDDEN],
         "cycles": cycles,
         "private_cross_package_imports": private,
         "test_helper_imports": helpers,
