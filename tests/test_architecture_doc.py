@@ -15,14 +15,12 @@ from types import ModuleType
 DOC = Path(__file__).resolve().parent.parent / "docs" / "architecture.md"
 TEXT = DOC.read_text(encoding="utf-8")
 
-#: The sections the code cites, number and name (keep them when editing the document).
+#: The sections docstrings and tests cite (they cited the founders' brief by these names
+#: before it had numbers); keep number and name when editing the document.
 CITED_SECTIONS = [
-    "2. Packages and what they may import",
-    "3. Conventions that every part shares",
+    "3.2 ISO 8608 classes and octave bands",
     "3.3 Road synthesis",
     "3.4 Speed bins",
-    "3.9 Errors and exit status",
-    "4. File and wire contracts",
     "4.2 Decoded-signal CSV",
     "4.4 Signal map",
     "4.5 Vehicle file",
