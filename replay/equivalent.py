@@ -29,6 +29,22 @@ always feasible as the thesis defines it. ``optimal`` says whether the
 solution was proven optimal within the time limit (otherwise the best
 selection found and the gap are reported).
 
+The written road (``replay equivalent -o``) is not the segments alone:
+every piece after the first (a run of neighbouring segments) costs a join.
+With ``join_m > 0`` the program minimises that written length instead of
+the count (a departure from the thesis, which simulated each segment alone,
+Fig. 3.12, so only the count mattered)::
+
+    min  sum_h L_h x_h + join_m sum_h y_h  -  eps sum_h x_h c_h / C
+    s.t. the shares as above,  y_h >= x_h - x_(h-1)  (x_(h-1) = 0 where h
+         starts a track),  0 <= y_h <= 1
+
+``y_h`` is 1 where a piece starts; the constant first piece does not
+change the optimum. ``eps`` is a twentieth of the shortest segment or
+join, so ``d_comp`` still breaks ties. On the demo's off-road track (516
+segments of 15 m) this keeps the selected length within 1 % and halves the
+pieces (51 -> 26), so the written road is 2-3 % shorter.
+
 Imports numpy, scipy and :mod:`replay.errors`.
 """
 
@@ -45,7 +61,7 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import csc_array
+from scipy.sparse import csc_array, diags, hstack, identity
 
 from replay.errors import ReplayError
 
@@ -56,6 +72,7 @@ __all__ = [
     "enumerate_selection",
     "read_damage_table",
     "segment_damage",
+    "segment_follows",
     "select_equivalent",
     "selection_table",
     "shortened_profile",
@@ -204,19 +221,41 @@ def _check_damage(d: np.ndarray) -> np.ndarray:
 
 
 def _solve(c: np.ndarray, a: np.ndarray, lb: np.ndarray, time_limit_s: float,
-           presolve: bool) -> tuple[np.ndarray | None, bool, float | None]:
+           presolve: bool, starts: csc_array | None = None
+           ) -> tuple[np.ndarray | None, bool, float | None]:
+    """One HiGHS run; ``starts`` (H x H, ``x_h - x_(h-1)``) adds the piece-start variables."""
+    h = a.shape[1]
+    if starts is None:
+        constraints = [LinearConstraint(csc_array(a), lb, np.full(lb.size, np.inf))]
+        integrality = np.ones(h)
+    else:
+        zeros = csc_array((a.shape[0], h))
+        constraints = [
+            LinearConstraint(hstack([csc_array(a), zeros]).tocsc(), lb,
+                             np.full(lb.size, np.inf)),
+            # y_h - (x_h - x_(h-1)) >= 0
+            LinearConstraint(hstack([-starts, identity(h, format="csc")]).tocsc(),
+                             np.zeros(h), np.full(h, np.inf)),
+        ]
+        integrality = np.concatenate([np.ones(h), np.zeros(h)])
     n = c.size
     res = milp(
         c,
-        constraints=[LinearConstraint(csc_array(a), lb, np.full(lb.size, np.inf))],
-        integrality=np.ones(n),
+        constraints=constraints,
+        integrality=integrality,
         bounds=Bounds(np.zeros(n), np.ones(n)),
         options={"mip_rel_gap": 0.0, "time_limit": max(time_limit_s, 0.01), "disp": False,
                  "presolve": presolve},
     )
-    x = None if res.x is None else np.rint(res.x).astype(bool)
+    x = None if res.x is None else np.rint(res.x[:h]).astype(bool)
     bound = getattr(res, "mip_dual_bound", None)
     return x, res.status == 0, None if bound is None else float(bound)
+
+
+def _piece_starts(x: np.ndarray, follows: np.ndarray) -> int:
+    """Number of pieces of selection ``x``: selected segments whose predecessor is not."""
+    prev = np.concatenate([[False], x[:-1]]) & follows
+    return int(np.count_nonzero(x & ~prev))
 
 
 def _greedy(shares: np.ndarray, need: np.ndarray, comp: np.ndarray) -> np.ndarray:
@@ -239,13 +278,10 @@ def _greedy(shares: np.ndarray, need: np.ndarray, comp: np.ndarray) -> np.ndarra
     return x
 
 
-def _better(x: np.ndarray, y: np.ndarray, comp: np.ndarray) -> bool:
-    """x before y in the thesis' order: fewer segments, then more d_comp."""
-    return bool((x.sum(), -comp[x].sum()) < (y.sum(), -comp[y].sum()))
-
-
 def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarray,
-                      *, time_limit_s: float = 60.0) -> EquivalentSelection:
+                      *, time_limit_s: float = 60.0, lengths_m: np.ndarray | None = None,
+                      follows: np.ndarray | None = None, join_m: float = 0.0
+                      ) -> EquivalentSelection:
     """Choose the damage-equivalent segments (exact MILP, see the module docstring).
 
     Parameters
@@ -260,6 +296,11 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
         Solver time limit; past it the best selection found is returned with
         ``optimal = False`` and the gap. A greedy cover is computed first, so
         there is always a feasible answer.
+    lengths_m, follows, join_m:
+        With ``join_m > 0``: minimise the written length (segment lengths
+        ``lengths_m`` plus ``join_m`` per piece after the first; ``follows[h]``
+        is True where segment ``h`` continues segment ``h - 1`` on the same
+        track) instead of the count; see the module docstring.
     """
     d = _check_damage(damage)
     h, n_loads = d.shape
@@ -273,12 +314,37 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
     def feasible(x: np.ndarray) -> bool:
         return bool(np.all(d[x].sum(axis=0) >= target))
 
+    if not (math.isfinite(join_m) and join_m >= 0):
+        raise EquivalentTrackError(f"the join length must be >= 0 m, got {join_m}")
+    starts: csc_array | None = None
+    if join_m > 0:
+        if lengths_m is None or follows is None:
+            raise EquivalentTrackError("a join-aware selection needs the segments' lengths "
+                                       "and which segment follows which")
+        lengths = np.asarray(lengths_m, dtype=np.float64)
+        fol = np.asarray(follows, dtype=bool).copy()
+        if lengths.shape != (h,) or fol.shape != (h,) or not np.all(lengths > 0):
+            raise EquivalentTrackError("lengths_m and follows need one entry per segment, "
+                                       "lengths > 0")
+        fol[0] = False
+        eps = min(float(lengths.min()), join_m) / 20.0
+        cost = np.concatenate([lengths - eps * comp / comp.sum(), np.full(h, join_m)])
+        starts = csc_array(identity(h, format="csc")
+                           - diags(fol[1:].astype(np.float64), -1, shape=(h, h), format="csc"))
+
+        def value(x: np.ndarray) -> float:
+            return float(cost[:h][x].sum() + join_m * _piece_starts(x, fol))
+    else:
+        # Count first, d_comp second: the bonus of all segments together is 1/2,
+        # less than one segment, so no loss in count is ever worth any gain in d_comp.
+        cost = np.ones(h) - 0.5 * comp / comp.sum()
+
+        def value(x: np.ndarray) -> float:
+            return float(cost[x].sum())
+
     best = _greedy(a_cov, share, comp)
     if not feasible(best):  # rounding in the greedy's running sums: take everything
         best = np.ones(h, dtype=bool)
-    # Count first, d_comp second: the bonus of all segments together is 1/2,
-    # less than one segment, so no loss in count is ever worth any gain in d_comp.
-    cost = np.ones(h) - 0.5 * comp / comp.sum()
     # Two tries: HiGHS without its MIP presolve (fast on these dense covering
     # problems; with it, 10,000 x 20 tables overran the time limit by
     # minutes), then, if not proven and the table is small enough for
@@ -293,13 +359,13 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
             remaining = min(until_s, time_limit_s) - (time.perf_counter() - t0)
             if remaining <= 0.05:
                 break
-            x, proven, try_bound = _solve(cost, a_cov, need, remaining, presolve)
+            x, proven, try_bound = _solve(cost, a_cov, need, remaining, presolve, starts)
             if try_bound is not None:
                 bound = try_bound if bound is None else max(bound, try_bound)
             if x is None:
                 break
             if feasible(x):
-                if _better(x, best, comp) or np.array_equal(x, best):
+                if value(x) < value(best) or np.array_equal(x, best):
                     best = x
                     optimal = optimal or proven
                 break
@@ -307,9 +373,10 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
             need = need + np.maximum(target - d[x].sum(axis=0), 0) / d_tot + 1e-12
         if optimal:
             break
-    value = float(cost[best].sum())
+    best_value = value(best)
     gap = 0.0 if optimal else (
-        max(0.0, (value - bound) / abs(value)) if bound is not None and value else float("nan"))
+        max(0.0, (best_value - bound) / abs(best_value)) if bound is not None and best_value
+        else float("nan"))
     d_res = d[best].sum(axis=0)
     return EquivalentSelection(
         selected=tuple(int(i) for i in np.flatnonzero(best)),
@@ -342,6 +409,24 @@ def enumerate_selection(damage: np.ndarray, p: float | Sequence[float] | np.ndar
         if best is not None:
             return best, best_comp
     raise EquivalentTrackError("no selection reaches the target (cannot happen for p <= 1)")
+
+
+def segment_follows(keys: Sequence[Mapping[str, object]]) -> np.ndarray:
+    """``follows[h]``: segment ``h`` continues segment ``h - 1`` on the same track.
+
+    Segments are neighbours when their track is the same and their
+    ``segment`` labels are consecutive integers (as :func:`segment_damage`
+    numbers them); other labels never follow each other.
+    """
+    out = np.zeros(len(keys), dtype=bool)
+    for h in range(1, len(keys)):
+        a, b = keys[h - 1], keys[h]
+        try:
+            out[h] = a["track"] == b["track"] and int(str(b["segment"])) == int(
+                str(a["segment"])) + 1
+        except ValueError:
+            out[h] = False
+    return out
 
 
 def selection_table(selection: EquivalentSelection, keys: Sequence[Mapping[str, object]],

@@ -32,6 +32,10 @@ slope continuous: no steps), long enough to change speed at
 --join-accel-mps2; one flat run-in and one run-out of --run-m for the whole
 road (thesis Fig. 3.12 puts flat pieces around each segment only to
 simulate it alone). Written length = selected + joins + run-in + run-out.
+With -o the selection minimises that written length (--objective written:
+every piece after the first counts one join of a wheelbase plus --join-m),
+so it prefers fewer, longer pieces; --objective segments keeps the thesis'
+rule (fewest segments, then most damage), the default without -o.
 
 Then the written road is verified (--no-verify skips it): the built-in load
 model (--vehicle) rides it at the segments' speeds (speed_mps of LOADS.csv;
@@ -104,6 +108,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     out.add_argument("--vehicle", metavar="FILE",
                      help="vehicle TOML for the verification ride (default: the shipped "
                           "bike; give the one LOADS.csv was simulated with)")
+    out.add_argument("--objective", choices=("written", "segments"),
+                     help="what the selection minimises: the written road's length, joins "
+                          "included (default with -o), or the number of segments, the "
+                          "thesis' rule (default without -o)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     return p
 
@@ -213,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
     from replay.equivalent import (
         EquivalentTrackError,
         read_damage_table,
+        segment_follows,
         select_equivalent,
         selection_table,
     )
@@ -231,11 +240,22 @@ def run(args: argparse.Namespace) -> int:
                 f"{no_speed[0]} has no speed_mps column: the verification rides the short "
                 "track at the original speeds; pass --no-verify to write it without")
     promise = dict(zip(table.loads, _shares(args.p, table.loads), strict=True))
+    objective = args.objective or ("written" if args.output else "segments")
+    join_cost_m = 0.0
+    if objective == "written":
+        from replay.loads import load_model
+
+        # What a join adds at the least: one wheelbase of the road after, then the fade.
+        join_cost_m = load_model(args.vehicle).vehicle.wheelbase_m + args.join_m
+    follows = segment_follows(table.keys)
 
     def select(p_selected: dict[str, float]) -> tuple[Any, dict[str, Any]]:
         sel = select_equivalent(table.damage, [p_selected[n] for n in table.loads],
-                                time_limit_s=args.time_limit_s)
+                                time_limit_s=args.time_limit_s, lengths_m=table.lengths_m,
+                                follows=follows, join_m=join_cost_m)
         doc = selection_table(sel, table.keys, table.lengths_m)
+        doc["objective"] = {"minimised": objective, "join_cost_m": join_cost_m,
+                            "pieces": int(_pieces(sel.selected, follows))}
         doc["p"] = promise
         doc["loads"] = {n: {"d_res": float(sel.d_res[i]), "d_tot": float(sel.d_tot[i]),
                             "share": float(sel.share[i])} for i, n in enumerate(table.loads)}
@@ -261,8 +281,10 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return 0
     total = doc["total_length_m"]
-    print(f"{sel.segments} of {len(table.keys)} segments, {doc['length_m']:.0f} m of "
-          f"{total:.0f} m ({100 * doc['length_share']:.1f} % of the length); "
+    print(f"{sel.segments} of {len(table.keys)} segments in {doc['objective']['pieces']} "
+          f"piece(s), {doc['length_m']:.0f} m of "
+          f"{total:.0f} m ({100 * doc['length_share']:.1f} % of the length; minimised: "
+          f"{'the written length' if objective == 'written' else 'the segments'}); "
           f"{'proven optimal' if sel.optimal else f'NOT proven optimal (gap {sel.gap:.2g})'} "
           f"in {sel.solve_s:.2f} s")
     print(f"{'load':>20} {'p':>6} {'kept':>8}")
@@ -273,6 +295,12 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         _print_short(doc)
     return 0
+
+
+def _pieces(selected: tuple[int, ...], follows: Any) -> int:
+    """Runs of neighbouring segments in a selection."""
+    return sum(1 for k, h in enumerate(selected)
+               if k == 0 or not (follows[h] and selected[k - 1] == h - 1))
 
 
 def _print_short(doc: dict[str, Any]) -> None:

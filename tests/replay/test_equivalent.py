@@ -73,3 +73,71 @@ def test_bad_input(damage: np.ndarray, p: float, message: str) -> None:
 def test_enumeration_refuses_large_tables() -> None:
     with pytest.raises(EquivalentTrackError, match="too slow"):
         enumerate_selection(np.ones((30, 1)), 0.5)
+
+
+def _written_oracle(d: np.ndarray, p: float, lengths: np.ndarray, follows: np.ndarray,
+                    join_m: float) -> tuple[float, float]:
+    """Brute force over every subset: the least written length, then the most d_comp."""
+    import itertools
+
+    h = d.shape[0]
+    target = p * d.sum(axis=0)
+    best = (np.inf, -np.inf)
+    for k in range(1, h + 1):
+        for combo in itertools.combinations(range(h), k):
+            idx = list(combo)
+            if not np.all(d[idx].sum(axis=0) >= target):
+                continue
+            pieces = sum(1 for j, i in enumerate(combo)
+                         if j == 0 or not (follows[i] and combo[j - 1] == i - 1))
+            written = float(lengths[idx].sum() + join_m * pieces)
+            comp = float(d[idx].sum())
+            if written < best[0] - 1e-9 or (abs(written - best[0]) <= 1e-9 and comp > best[1]):
+                best = (written, comp)
+    return best
+
+
+def test_a_join_aware_selection_takes_one_more_segment_to_save_a_join() -> None:
+    # Damages 5, 0.9, 5 and 4 of 15 m segments on one road, p = 10/14.9:
+    # the thesis takes {0, 2} (two segments, 10 of damage) in two pieces, one
+    # join; with a join of 20 m, {0, 1, 2} (one piece of 45 m) is shorter to
+    # write than 30 m of segments + 20 m of join.
+    d = np.array([5.0, 0.9, 5.0, 4.0])
+    lengths = np.full(4, 15.0)
+    follows = np.array([False, True, True, True])
+    p = 10.0 / d.sum()
+    assert select_equivalent(d, p).selected == (0, 2)
+    s = select_equivalent(d, p, lengths_m=lengths, follows=follows, join_m=20.0)
+    assert s.selected == (0, 1, 2) and s.optimal
+    # A short join is not worth a segment: back to the thesis' choice.
+    assert select_equivalent(d, p, lengths_m=lengths, follows=follows,
+                             join_m=5.0).selected == (0, 2)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), h=st.integers(2, 10), n=st.integers(1, 3),
+       p=st.floats(0.05, 1.0), join_m=st.floats(0.5, 40.0))
+def test_join_aware_equals_the_brute_force_written_length(seed: int, h: int, n: int, p: float,
+                                                           join_m: float) -> None:
+    rng = np.random.default_rng(seed)
+    d = rng.lognormal(0.0, 1.5, (h, n))
+    lengths = rng.choice([5.0, 15.0], h)
+    follows = rng.random(h) < 0.7  # some segments start a new track
+    follows[0] = False
+    s = select_equivalent(d, p, lengths_m=lengths, follows=follows, join_m=join_m)
+    x = list(s.selected)
+    pieces = sum(1 for j, i in enumerate(x) if j == 0 or not (follows[i] and x[j - 1] == i - 1))
+    written = float(lengths[x].sum() + join_m * pieces)
+    best_written, _ = _written_oracle(d, p, lengths, follows, join_m)
+    assert written == pytest.approx(best_written, abs=1e-9)
+    assert np.all(d[x].sum(axis=0) >= p * d.sum(axis=0))
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"join_m": -1.0}, ">= 0 m"),
+    ({"join_m": 5.0}, "lengths"),
+    ({"join_m": 5.0, "lengths_m": np.ones(2), "follows": np.zeros(3, bool)}, "one entry"),
+])
+def test_join_aware_bad_input(kwargs: dict, message: str) -> None:
+    with pytest.raises(EquivalentTrackError, match=message):
+        select_equivalent(np.array([1.0, 2.0, 3.0]), 0.5, **kwargs)

@@ -134,3 +134,47 @@ def test_short_track_options_are_checked_first(tmp_path: Path, capsys, args: lis
     assert main(["replay", "equivalent", *argv, "--p", "0.9"]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_with_o_the_selection_minimises_the_written_road(tmp_path: Path, capsys) -> None:
+    # One simulated track, class C then E then C (600 m): the thesis' rule
+    # (--objective segments) takes the fewest 5 m segments wherever they lie;
+    # with -o the default minimises the written road, joins included, so it
+    # never writes a longer road and never needs more joins.
+    import numpy as np
+
+    from onboard.csvio import write_csv_columns
+    from replay.opencrg import write_crg
+    from replay.road import ClassLayout, RoadGenerator, RoadSettings
+
+    layout = ClassLayout(boundaries_m=np.array([0.0, 200.0, 400.0, 600.0]),
+                         class_index=np.array([2, 4, 2]))
+    z = RoadGenerator(layout, RoadSettings(method="fft", ds_m=0.05), seed=3).elevation_m()
+    road = tmp_path / "road.crg"
+    write_crg(road, nu=z.size, du_m=0.05, v_m=np.array([-1.0, 1.0]),
+              heading_rad=lambda u0, du, n: np.zeros(n),
+              profile_m=lambda start, count: z[start:start + count], max_curvature_1pm=0.0)
+    t = np.arange(0.0, 40.0, 0.1)
+    write_csv_columns(tmp_path / "speed.csv", {"t_s": t, "s_m": 14.0 * t,
+                                               "speed_mps": np.full(t.size, 14.0)})
+    assert main(["replay", "simulate", str(road), "--speed", str(tmp_path / "speed.csv"),
+                 "-o", str(tmp_path / "loads.csv")]) == 0
+    docs = {}
+    for objective in ("segments", None):
+        capsys.readouterr()
+        extra = ["--objective", objective] if objective else []
+        assert main(["replay", "equivalent", "--track",
+                     f"{tmp_path / 'loads.csv'}@{road}", "--segment-m", "5", "--p", "0.9",
+                     "-o", str(tmp_path / f"short-{objective}.crg"), "--json",
+                     "--repair", "0", *extra]) == 0
+        docs[objective or "written"] = json.loads(capsys.readouterr().out)
+    thesis, written = docs["segments"], docs["written"]
+    assert thesis["objective"]["minimised"] == "segments"
+    assert written["objective"]["minimised"] == "written"
+    assert written["objective"]["join_cost_m"] > 5.0  # a wheelbase plus the 5 m fade
+    assert thesis["objective"]["pieces"] == thesis["written"]["pieces"]
+    assert written["objective"]["pieces"] == written["written"]["pieces"]
+    assert written["segments"] >= thesis["segments"]  # the thesis' count is the least
+    assert written["written"]["pieces"] < thesis["written"]["pieces"]
+    assert written["written_length_m"] < thesis["written_length_m"]
+    assert all(v["share"] >= 0.9 for v in written["loads"].values())
