@@ -47,7 +47,7 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import csc_array
 
-from replay.errors import ReplayError
+from replay.errors import EquivalentTrackError
 
 __all__ = [
     "DamageTable",
@@ -66,10 +66,6 @@ LOAD_COLUMNS = ("fz_front_n", "fz_rear_n", "fx_front_n", "fx_rear_n", "fs_front_
                 "fs_rear_n")
 
 _MAX_REPAIRS = 5
-
-
-class EquivalentTrackError(ReplayError):
-    """A damage table or share that cannot give a damage-equivalent track."""
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,15 @@ it as one line::
           +-- TrackInputError    a customer profile that cannot become a track
           +-- RiderError         a rider (built-in name or TOML file) that is unknown or impossible
           +-- OutputError        an output directory that exists, or files that cannot be written
-          +-- FleetError         the fleet service could not be asked (network, HTTP status, token)
+          +-- FleetRequestError  the fleet service could not be asked (network, HTTP status, token)
           +-- RideMismatchError  a classified log and a loads file that are not one ride
+          +-- ExecutorError      an --executor specification that cannot be used
+          +-- EquivalentTrackError  a damage table or share that cannot give an equivalent track
+          +-- ShortTrackError    a selection that cannot be laid out as a short track, or ridden
+
+The modules that raise the last three import them from here and name them
+in their ``__all__`` too (``replay.equivalent.EquivalentTrackError`` is the
+same class).
 
 Messages say what was wrong and what to do. Nothing here knows of HTTP
 status codes' meaning beyond the text or of the command line.
@@ -20,8 +27,17 @@ from __future__ import annotations
 
 from onboard.errors import OnboardError
 
-__all__ = ["FleetError", "OutputError", "ReplayError", "RideMismatchError", "RiderError",
-           "TrackInputError"]
+__all__ = [
+    "EquivalentTrackError",
+    "ExecutorError",
+    "FleetRequestError",
+    "OutputError",
+    "ReplayError",
+    "RideMismatchError",
+    "RiderError",
+    "ShortTrackError",
+    "TrackInputError",
+]
 
 
 class ReplayError(OnboardError):
@@ -40,9 +56,25 @@ class OutputError(ReplayError):
     """The output directory exists and is not empty, or cannot be written."""
 
 
-class FleetError(ReplayError):
-    """The fleet service refused a request or could not be reached."""
+class FleetRequestError(ReplayError):
+    """The fleet service refused a request or could not be reached.
+
+    Not :class:`fleet.errors.FleetError`, which the service raises inside itself:
+    this one is what its HTTP client makes of the answer.
+    """
 
 
 class RideMismatchError(ReplayError):
     """A classified log and a loads file (or a load model) that do not belong to one ride."""
+
+
+class ExecutorError(ReplayError):
+    """An executor specification that cannot be used."""
+
+
+class EquivalentTrackError(ReplayError):
+    """A damage table or share that cannot give a damage-equivalent track."""
+
+
+class ShortTrackError(ReplayError):
+    """A selection that cannot be laid out as a short track, or not ridden again."""

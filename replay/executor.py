@@ -17,13 +17,9 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
 
-from replay.errors import ReplayError
+from replay.errors import ExecutorError
 
 __all__ = ["ExecutorError", "open_executor"]
-
-
-class ExecutorError(ReplayError):
-    """An executor specification that cannot be used."""
 
 
 @contextmanager

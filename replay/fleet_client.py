@@ -11,7 +11,7 @@ Talks to the fleet API of DESIGN.md over HTTP only (never its database):
 Every request carries ``Authorization: Bearer <token>``; the token comes
 from a file (``--token-file``) or the environment variable
 ``MOTOPROFILE_TOKEN`` (:func:`read_token`). Failures raise
-:class:`replay.errors.FleetError` with the status and what to do.
+:class:`replay.errors.FleetRequestError` with the status and what to do.
 
 Imports httpx, the standard library, :mod:`onboard.customer_profile` and
 :mod:`replay.errors`.
@@ -29,7 +29,7 @@ from urllib.parse import quote
 import httpx
 
 from onboard.customer_profile import CustomerProfile, from_json_dict
-from replay.errors import FleetError
+from replay.errors import FleetRequestError
 
 __all__ = ["TOKEN_ENV", "design_relevant_customer", "fetch_profile", "parse_load_at",
            "read_token"]
@@ -46,10 +46,10 @@ def read_token(token_file: str | os.PathLike[str] | None = None,
         try:
             text = Path(token_file).read_text(encoding="utf-8").strip()
         except OSError as exc:
-            raise FleetError(f"cannot read token file {os.fspath(token_file)!r}: "
-                             f"{exc.strerror}") from None
+            raise FleetRequestError(f"cannot read token file {os.fspath(token_file)!r}: "
+                                    f"{exc.strerror}") from None
         if not text:
-            raise FleetError(f"token file {os.fspath(token_file)!r} is empty")
+            raise FleetRequestError(f"token file {os.fspath(token_file)!r} is empty")
         return text.splitlines()[0].strip()
     env = os.environ if env is None else env
     return env.get(TOKEN_ENV) or None
@@ -63,8 +63,8 @@ def parse_load_at(text: str) -> tuple[str, float]:
     except ValueError:
         value = math.nan
     if not sep or not load or not (math.isfinite(value) and 0 <= value <= 100):
-        raise FleetError(f"--design-relevant {text!r} must be LOAD@PERCENTILE, e.g. "
-                         "fz_front_n@95, with a percentile from 0 to 100")
+        raise FleetRequestError(f"--design-relevant {text!r} must be LOAD@PERCENTILE, e.g. "
+                                "fz_front_n@95, with a percentile from 0 to 100")
     return load, value
 
 
@@ -75,7 +75,7 @@ def _client(base_url: str, token: str | None, client: httpx.Client | None,
             client.headers["Authorization"] = f"Bearer {token}"
         return client
     if not base_url.startswith(("http://", "https://")):
-        raise FleetError(f"fleet URL {base_url!r} must start with http:// or https://")
+        raise FleetRequestError(f"fleet URL {base_url!r} must start with http:// or https://")
     if token:
         # the uploader's rule: an analyst token over plain http only to this machine
         from onboard.errors import ConfigError
@@ -84,7 +84,7 @@ def _client(base_url: str, token: str | None, client: httpx.Client | None,
         try:
             check_fleet_url(base_url, insecure_http)
         except ConfigError as exc:
-            raise FleetError(str(exc)) from None
+            raise FleetRequestError(str(exc)) from None
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     return httpx.Client(base_url=base_url, headers=headers, timeout=_TIMEOUT_S)
 
@@ -93,20 +93,20 @@ def _get(client: httpx.Client, url: str, what: str) -> Any:
     try:
         response = client.get(url)
     except httpx.HTTPError as exc:
-        raise FleetError(f"cannot reach the fleet service for {what}: {exc}; check --fleet "
-                         "and that the service runs") from None
+        raise FleetRequestError(f"cannot reach the fleet service for {what}: {exc}; check --fleet "
+                                "and that the service runs") from None
     if response.status_code in (401, 403):
-        raise FleetError(f"the fleet service refused {what} ({response.status_code}): give an "
-                         f"analyst token with --token-file or ${TOKEN_ENV}")
+        raise FleetRequestError(f"the fleet service refused {what} ({response.status_code}): "
+                                f"give an analyst token with --token-file or ${TOKEN_ENV}")
     if response.status_code == 404:
-        raise FleetError(f"the fleet service has no {what} (404)")
+        raise FleetRequestError(f"the fleet service has no {what} (404)")
     if response.status_code != 200:
-        raise FleetError(f"the fleet service answered {response.status_code} for {what}: "
-                         f"{response.text[:200]}")
+        raise FleetRequestError(f"the fleet service answered {response.status_code} for {what}: "
+                                f"{response.text[:200]}")
     try:
         return response.json()
     except ValueError:
-        raise FleetError(f"the fleet service sent no JSON for {what}") from None
+        raise FleetRequestError(f"the fleet service sent no JSON for {what}") from None
 
 
 def fetch_profile(base_url: str, vehicle_id: str, token: str | None = None, *,
@@ -144,6 +144,7 @@ def design_relevant_customer(base_url: str, load: str, percentile: float,
     chosen = doc.get("design_relevant") if isinstance(doc, dict) else None
     vid = chosen.get("vehicle_id") if isinstance(chosen, dict) else None
     if not isinstance(vid, str) or not vid:
-        raise FleetError(f"the ranking for {load} at {percentile:g} % names no design-relevant "
-                         "customer (no customers, or no damage matrix for that load)")
+        raise FleetRequestError(f"the ranking for {load} at {percentile:g} % names no "
+                                "design-relevant customer (no customers, or no damage matrix "
+                                "for that load)")
     return vid

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from replay.errors import ReplayError
+from replay.errors import ShortTrackError
 from replay.loads.model import LoadModel, simulate_loads
 
 __all__ = [
@@ -96,10 +96,6 @@ DEFAULT_TOLERANCE = 0.05
 NEGLIGIBLE_RANGE = 1e-3
 #: Speeds below this (m/s) are ridden at it: a distance-based profile cannot stand still.
 _MIN_SPEED_MPS = 0.5
-
-
-class ShortTrackError(ReplayError):
-    """A selection that cannot be laid out as a short track, or not ridden again."""
 
 
 @dataclass(frozen=True)

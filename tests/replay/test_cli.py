@@ -24,7 +24,7 @@ from fastapi.testclient import TestClient
 from motoprofile.cli import main
 from onboard.crg import read_crg
 from onboard.customer_profile import to_json_dict, write_customer_profile
-from replay.errors import FleetError
+from replay.errors import FleetRequestError
 from replay.fleet_client import (
     design_relevant_customer,
     fetch_profile,
@@ -68,14 +68,14 @@ def test_fleet_client_with_a_test_client() -> None:
     prof = fetch_profile("", "bike-42", _TOKEN, client=client)
     assert prof.vehicle_id == "bike-42" and len(prof.seconds) == len(_PROFILE.seconds)
     assert design_relevant_customer("", "fz_front_n", 95.0, _TOKEN, client=client) == "bike-42"
-    with pytest.raises(FleetError, match="refused"):
+    with pytest.raises(FleetRequestError, match="refused"):
         fetch_profile("", "bike-42", "wrong", client=TestClient(_app()))
-    with pytest.raises(FleetError, match="404"):
+    with pytest.raises(FleetRequestError, match="404"):
         fetch_profile("", "bike-7", _TOKEN, client=client)
-    with pytest.raises(FleetError, match="cannot reach"):
+    with pytest.raises(FleetRequestError, match="cannot reach"):
         fetch_profile("http://127.0.0.1:9", "bike-42", _TOKEN)
     assert parse_load_at("fz_front_n@95") == ("fz_front_n", 95.0)
-    with pytest.raises(FleetError, match="LOAD@PERCENTILE"):
+    with pytest.raises(FleetRequestError, match="LOAD@PERCENTILE"):
         parse_load_at("fz_front_n")
 
 
@@ -85,7 +85,7 @@ def test_token_from_file_or_environment(tmp_path: Path) -> None:
     assert read_token(f) == "abc"
     assert read_token(None, {"MOTOPROFILE_TOKEN": "xyz"}) == "xyz"
     assert read_token(None, {}) is None
-    with pytest.raises(FleetError, match="cannot read"):
+    with pytest.raises(FleetRequestError, match="cannot read"):
         read_token(tmp_path / "missing")
 
 
