@@ -1,4 +1,4 @@
-"""Files the onboard commands write: checked before any work, written atomically.
+"""What the commands write: files checked before any work and written atomically, JSON on stdout.
 
 :func:`check_output` refuses, with one line saying what to do, an output
 that names a folder, lies in a folder that does not exist, or is one of the
@@ -15,20 +15,29 @@ writers that insist on opening the file themselves (python-can's loggers
 choose their format by the suffix, which the temporary name keeps;
 matplotlib's ``savefig``).
 
+:func:`print_json` is how every command of every package (``onboard``,
+``fleet``, ``replay``) prints a JSON document on stdout, so that scripts read
+one shape (docs/architecture.md §5 "Exact shapes that scripts rely on"):
+indented, no NaN, one trailing newline. It lives here, below the command
+layer, because the command modules of three packages share it.
+
 Imports only the standard library and :mod:`onboard.errors`.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import sys
 import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from onboard.errors import ConfigError, OutputError
 
-__all__ = ["atomic_output", "atomic_write_bytes", "check_output", "numbered_path"]
+__all__ = ["atomic_output", "atomic_write_bytes", "check_output", "numbered_path", "print_json"]
 
 
 def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (),
@@ -128,3 +137,9 @@ def atomic_write_bytes(path: str | Path, data: bytes, make_parents: bool = False
     with atomic_output(p) as tmp:
         with open(tmp, "wb") as fh:
             fh.write(data)
+
+
+def print_json(doc: Any) -> None:
+    """One JSON document on stdout, nothing else (a NaN raises :class:`ValueError`)."""
+    json.dump(doc, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")

@@ -87,7 +87,7 @@ def erase_each(names: list[str], erase: Callable[[str], dict[str, Any]], as_json
     as not found), then print ``{"deleted": [...], "not_found": [...]}`` or a line each;
     exit status 1 if any was not found, else 0."""
     from fleet.errors import NotFound
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
 
     deleted, absent = [], []
     for name in dict.fromkeys(names):

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.cli._common import open_database, summary_json
     from fleet.errors import FleetConfigError
     from fleet.services.customers import customer_detail, customer_profile, list_customers
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
 
     db = open_database(args)
     try:

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.cli._common import erase_each, iso_time, open_database
     from fleet.services.customers import customer_logs
     from fleet.services.erasure import delete_log
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
 
     db = open_database(args)
     try:

@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
     from fleet.api.matrices import matrix_list_json
     from fleet.cli._common import open_database
     from fleet.services.matrices import get_matrix, list_matrices, put_matrix
-    from onboard.cli._common import print_json
     from onboard.damage_matrix import read_damage_matrix, to_json_dict, write_damage_matrix
+    from onboard.outfiles import print_json
 
     db = open_database(args)
     try:

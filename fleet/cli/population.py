@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.population.report import build_report, report_json, report_table
     from fleet.population.sampling import draw_population
     from fleet.population.scores import score_population
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
 
     percentiles = _check(args)
     if args.plot:

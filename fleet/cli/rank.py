@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from fleet.api.ranking import ranking_json
     from fleet.cli._common import open_database
     from fleet.services.ranking import rank_customers
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
 
     db = open_database(args)
     try:

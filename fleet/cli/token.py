@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{args.output}, readable by you only", file=sys.stderr)
         elif args.token_action == "list" and args.json:
             from fleet.cli._common import token_json
-            from onboard.cli._common import print_json
+            from onboard.outfiles import print_json
 
             print_json([token_json(t) for t in list_tokens(db)])
         elif args.token_action == "list":

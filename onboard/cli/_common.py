@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any
 
 from onboard.errors import ConfigError
+
+# Re-exported only for onboard.cli.classify, .run and .simulate, which still take it from
+# here; every other command imports onboard.outfiles.print_json (issue 19 item 7).
+from onboard.outfiles import print_json
 
 if TYPE_CHECKING:
     from onboard.can.dbc import SignalMap
@@ -70,12 +72,6 @@ def parse_utc(text: str) -> datetime:
             f"--start-time {text!r} is not an ISO 8601 time (e.g. 2026-05-01T08:30:00Z)"
         ) from None
     return t if t.tzinfo else t.replace(tzinfo=UTC)
-
-
-def print_json(doc: Any) -> None:
-    """One JSON document on stdout, nothing else."""
-    json.dump(doc, sys.stdout, indent=2, allow_nan=False)
-    sys.stdout.write("\n")
 
 
 def add_can_arguments(parser: argparse.ArgumentParser) -> None:

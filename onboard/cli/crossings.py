@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from onboard.cli._common import print_json
 from onboard.cli.rainflow import about_column, read_columns
+from onboard.outfiles import print_json
 
 __all__ = ["add_parser", "run"]
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from onboard.cli._common import print_json
 from onboard.cli.rainflow import about_column, add_counting_options, json_number, read_columns
+from onboard.outfiles import print_json
 
 __all__ = ["add_parser", "run"]
 

@@ -6,8 +6,8 @@ import argparse
 import math
 import sys
 
-from onboard.cli._common import print_json
 from onboard.cli.rainflow import add_counting_options, json_number, read_columns
+from onboard.outfiles import print_json
 
 __all__ = ["add_parser", "run"]
 

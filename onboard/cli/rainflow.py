@@ -17,7 +17,7 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
-from onboard.cli._common import print_json
+from onboard.outfiles import print_json
 
 __all__ = [
     "about_column",

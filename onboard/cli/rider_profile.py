@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from onboard.cli._common import print_json
+from onboard.outfiles import print_json
 
 __all__ = ["add_parser", "run"]
 

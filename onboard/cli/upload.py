@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from onboard.cli._common import print_json
+from onboard.outfiles import print_json
 
 DESCRIPTION = """\
 Post every classified log in SPOOL (a directory of <log_id>.json files, as

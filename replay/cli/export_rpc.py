@@ -75,9 +75,9 @@ def _uniform(t, name: str):
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from onboard.cli._common import print_json
     from onboard.csvio import read_csv_columns
     from onboard.durability import column_unit
+    from onboard.outfiles import print_json
     from replay.errors import ReplayError
     from replay.rpc3 import RpcChannel, write_rpc3
 

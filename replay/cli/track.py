@@ -136,7 +136,7 @@ def _profile(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
 
 def run(args: argparse.Namespace) -> int:
     """Build the track and write every file."""
-    from onboard.cli._common import print_json
+    from onboard.outfiles import print_json
     from replay.errors import ReplayError
     from replay.progress import ProgressBar
     from replay.riders import resolve_rider
