@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import msgpack  # noqa: F401  python-can's udp_multicast needs it: a hard dependency, never skipped
 import numpy as np
 import pytest
 
@@ -139,7 +140,6 @@ def test_bike_in_a_child_process_on_a_bus_that_stamps_on_arrival(tmp_path: Path)
     stamped on arrival too, across processes): the bike is an 'onboard simulate' child
     that draws the same ride from the legs and seed, in real time; the unit classifies it
     and the seconds match the truth."""
-    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.mcap_format import read_recording
     from onboard.can.synth import ride_frames

@@ -192,29 +192,77 @@ def test_truncated_text_is_an_input_error(tmp_path: Path, lrfi: bytes) -> None:
         _read(tmp_path, whole_lines)  # cut between lines: fewer rows than end_u says
 
 
+def _assert_well_formed(road: CrgRoad) -> None:
+    """What every file that reads gives: shapes that fit, finite lines, u as its header says."""
+    nu, nv = road.u_m.size, road.v_m.size
+    assert nu >= 2 and nv >= 1
+    assert road.z_m.shape == (nu, nv)
+    assert not np.isinf(road.z_m).any()  # NaN marks a missing value, inf never reads
+    for line in (road.x_m, road.y_m, road.phi_rad, road.slope_mpm, road.banking_mpm,
+                 road.ref_z_m):
+        assert line.shape == (nu,)
+        assert np.isfinite(line).all()
+    assert np.isfinite(road.v_m).all() and (np.diff(road.v_m) > 0).all()
+    u0 = road.road.get("reference_line_start_u", 0.0)
+    du = road.road.get("reference_line_increment", 0.01)  # OpenCRG's default, m
+    np.testing.assert_allclose(road.u_m, u0 + du * np.arange(nu), rtol=0, atol=1e-9)
+
+
+def _changed_values(road: CrgRoad, whole: CrgRoad) -> int:
+    assert road.z_m.shape == whole.z_m.shape
+    same = (road.z_m == whole.z_m) | (np.isnan(road.z_m) & np.isnan(whole.z_m))
+    return int((~same).sum())
+
+
 def test_every_cut_of_a_file_reads_or_raises_input_error(
     tmp_path: Path, krbi: bytes, lrfi: bytes
 ) -> None:
     # No crash, whatever is missing: each prefix either reads (when it ends
     # on a whole cross section that the header allows) or raises InputError.
+    # A prefix that reads is the whole file's road: the header is all there,
+    # so are all cross sections; at most the last text number lost digits.
     for content in (krbi, lrfi):
+        whole = _read(tmp_path, content)
+        read = 0
         for cut in range(0, len(content), 7):
             try:
-                _read(tmp_path, content[:cut])
+                road = _read(tmp_path, content[:cut])
             except InputError:
-                pass
+                continue
+            read += 1
+            _assert_well_formed(road)
+            assert road.road == whole.road
+            assert road.data_format == whole.data_format
+            np.testing.assert_array_equal(road.u_m, whole.u_m)
+            np.testing.assert_array_equal(road.v_m, whole.v_m)
+            assert _changed_values(road, whole) <= 1
+        assert read >= 1  # the prefixes that end in the last cross section's padding
 
 
 def test_corrupt_bytes_read_or_raise_input_error(tmp_path: Path, lrfi: bytes) -> None:
+    # Three bytes changed either raise InputError or give a road that reads as
+    # the bytes say: well formed, the grid of the uncorrupted file, and no
+    # more than three elevations changed (a byte is inside at most one number;
+    # one that merges or splits numbers changes their count, which raises).
+    whole = _read(tmp_path, lrfi)
     rng = np.random.default_rng(0)
+    read = 0
     for _ in range(300):
         corrupt = bytearray(lrfi)
         for index in rng.integers(0, len(corrupt), 3):
             corrupt[index] = int(rng.integers(0, 256))
         try:
-            _read(tmp_path, bytes(corrupt))
+            road = _read(tmp_path, bytes(corrupt))
         except InputError:
-            pass
+            continue
+        read += 1
+        _assert_well_formed(road)
+        assert road.data_format == whole.data_format
+        assert _changed_values(road, whole) <= 3
+        if road.road == whole.road:  # header untouched: so are the axes
+            np.testing.assert_array_equal(road.u_m, whole.u_m)
+            np.testing.assert_array_equal(road.v_m, whole.v_m)
+    assert read > 0  # the seed reaches the reading branch, not only the refusals
 
 
 @pytest.mark.parametrize(

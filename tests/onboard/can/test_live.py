@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import can
+import msgpack  # noqa: F401  python-can's udp_multicast needs it: a hard dependency, never skipped
 import numpy as np
 import pytest
 
@@ -115,7 +116,6 @@ def test_lost_bus_is_reopened_with_backoff() -> None:
 
 
 def test_udp_multicast_on_loopback_only() -> None:
-    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
     rx = open_bus("udp_multicast:239.74.163.9", {"loopback": True})
     tx = open_bus("udp_multicast:239.74.163.9", {"loopback": True})
     try:

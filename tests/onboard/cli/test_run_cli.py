@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import can
+import msgpack  # noqa: F401  python-can's udp_multicast needs it: a hard dependency, never skipped
 import pytest
 
 from motoprofile.cli import main
@@ -131,7 +132,6 @@ def _wait_listening(proc: subprocess.Popen, timeout_s: float = 30.0) -> None:
 
 @pytest.mark.slow
 def test_simulate_and_run_in_two_processes_agree_with_classify(tmp_path: Path) -> None:
-    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
     group = "239.74.163.21"
     run = _start_run(tmp_path, group, "--once", "--status-interval-s", "0.2")
     _wait_listening(run)
@@ -161,7 +161,6 @@ def test_simulate_and_run_in_two_processes_agree_with_classify(tmp_path: Path) -
 
 @pytest.mark.slow
 def test_kill_9_loses_at_most_seconds_and_restarts_in_a_new_file(tmp_path: Path) -> None:
-    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
     group = "239.74.163.22"
     run = _start_run(tmp_path, group, "--status-interval-s", "0.2")
     _wait_listening(run)
@@ -247,7 +246,6 @@ def _help_pair(capsys) -> tuple[list[str], list[str]]:
 
 @pytest.mark.slow
 def test_the_help_s_two_shell_pair_classifies_frames(tmp_path: Path, capsys) -> None:
-    pytest.importorskip("msgpack", reason="python-can's udp_multicast needs msgpack")
     run_argv, sim_argv = _help_pair(capsys)
     assert "virtual" not in " ".join(run_argv + sim_argv)
     # One multicast group per test, so parallel tests on this machine never hear each other.
