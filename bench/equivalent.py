@@ -62,7 +62,7 @@ def short_track() -> None:
     import tempfile
     from pathlib import Path
 
-    from onboard.crg import read_crg
+    from replay.crg import read_crg
     from replay.loads import LoadModel, simulate_loads
     from replay.opencrg import ridden_profile_m
     from replay.riders import builtin_rider

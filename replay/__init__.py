@@ -8,6 +8,7 @@ Track rebuilding (thesis Sections 4.2.3-4.3.3), bottom to top; each module
 imports only those above it in this list:
 
 - :mod:`replay.errors`: ``ReplayError(OnboardError)`` and its subclasses.
+- :mod:`replay.crg`: the OpenCRG reader (roads to ride, short tracks read back).
 - :mod:`replay.road`: ISO 8608 profiles by sine superposition (Eq. 4.4-4.8,
   correct one-sided amplitude; chirp-z and FFT generators), classes joined
   without steps, lateral grid.

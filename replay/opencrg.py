@@ -1,6 +1,6 @@
 """OpenCRG writer for virtual tracks (ASAM OpenCRG 1.x, binary ``KRBI``).
 
-A CRG file is a curved regular grid (see :mod:`onboard.crg`, the reader):
+A CRG file is a curved regular grid (see :mod:`replay.crg`, the reader):
 ``nu`` cross sections ``du`` apart along a reference line given by its
 headings, by ``nv`` long sections at lateral positions ``v`` (positive to
 the left). This writer streams the grid row by row, so a 1,000 km track never
@@ -22,13 +22,13 @@ each segment, which is the chord direction of an arc exactly and of a
 clothoid to ``O(c' du^2)``.
 
 :func:`ridden_profile_m` picks the long section of a road read by
-:func:`onboard.crg.read_crg` that replay's commands ride.
+:func:`replay.crg.read_crg` that replay's commands ride.
 
 OpenCRG's consistency check refuses a reference line whose centre of
 curvature lies on the road (``|c| v_max >= 1``); :func:`write_crg` raises
 :class:`replay.errors.OutputError` before writing such a file.
 
-Imports numpy, :mod:`replay.errors`, :mod:`onboard.crg` (types only) and the
+Imports numpy, :mod:`replay.errors`, :mod:`replay.crg` (types only) and the
 standard library.
 """
 
@@ -45,7 +45,7 @@ import numpy as np
 from replay.errors import OutputError, ReplayError
 
 if TYPE_CHECKING:
-    from onboard.crg import CrgRoad
+    from replay.crg import CrgRoad
 
 __all__ = ["CRG_ROW_BLOCK", "ridden_profile_m", "write_crg"]
 

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from onboard.crg import read_crg
+from replay.crg import read_crg
 from replay.loads.model import LoadModel
 from replay.opencrg import ridden_profile_m, write_crg
 from replay.short_track import (

@@ -67,8 +67,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from onboard.crg import read_crg
     from onboard.csvio import read_csv_columns, write_csv_columns
+    from replay.crg import read_crg
     from replay.loads import load_model, simulate_loads
     from replay.opencrg import ridden_profile_m
     from replay.ride_file import sha256_file, write_ride_file

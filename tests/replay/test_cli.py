@@ -22,8 +22,8 @@ from fastapi import FastAPI, Header, HTTPException
 from fastapi.testclient import TestClient
 
 from motoprofile.cli import main
-from onboard.crg import read_crg
 from onboard.customer_profile import to_json_dict, write_customer_profile
+from replay.crg import read_crg
 from replay.errors import FleetRequestError
 from replay.fleet_client import (
     design_relevant_customer,

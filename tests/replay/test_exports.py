@@ -1,5 +1,5 @@
 """Tests of the track exports: OpenCRG (read back by the OpenCRG C library through
-pycrg, and by onboard.crg), OpenDRIVE (structure, plan-view continuity, and the
+pycrg, and by replay.crg), OpenDRIVE (structure, plan-view continuity, and the
 ASAM quality checker when installed) and the speed CSV."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from onboard.crg import read_crg
+from replay.crg import read_crg
 from replay.errors import OutputError
 from replay.opencrg import write_crg
 from replay.opendrive import write_opendrive
@@ -61,7 +61,7 @@ def test_crg_loads_in_the_c_library_and_equals_the_profile(tmp_path: Path) -> No
     err = np.angle(np.exp(1j * (phi - traj.heading_rad(mid))))
     assert np.max(np.abs(err)) < 1e-6
     # Curvature follows the trapezoid. The headings we store give it to 5e-6 1/m
-    # (float32 headings over du = 5 cm; onboard.crg differences them); the C
+    # (float32 headings over du = 5 cm; replay.crg differences them); the C
     # library's own evaluation is coarser: measured up to 1.3e-4 1/m off at
     # every fifth cross section even mid-spiral, 2.2e-4 1/m at the corners.
     np.testing.assert_allclose(kappa, traj.curvature_1pm(mid), rtol=0, atol=3e-4)

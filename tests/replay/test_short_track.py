@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from motoprofile.cli import main
-from onboard.crg import read_crg
+from replay.crg import read_crg
 from replay.loads import LoadModel
 from replay.short_track import (
     Piece,

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from motoprofile.cli import main
-from onboard.crg import read_crg
 from onboard.csvio import read_csv_columns, write_csv_columns
 from onboard.signals import read_decoded_csv
 from onboard.testing import stationary_road
 from onboard.vehicle import default_vehicle
+from replay.crg import read_crg
 
 pycrg = pytest.importorskip("pycrg", reason="pycrg (test-only) writes the reference CRG")
 

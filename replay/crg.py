@@ -45,6 +45,11 @@ library's default modifiers, which move the start to the origin and fill NaN
 at the road edges) are *not* applied; they are returned for the caller to
 inspect. This matches ``pycrg.DataSet.open(path, apply_modifiers=False)``.
 
+Only replay reads CRG roads (the ones it rides and its short tracks, beside
+:mod:`replay.opencrg`, the writer); onboard never does. Errors stay
+:class:`onboard.errors.InputError`, the class every file reader raises for
+a file it cannot read.
+
 Imports numpy and :mod:`onboard.errors`.
 """
 

@@ -1,4 +1,4 @@
-"""Tests of onboard.crg: the OpenCRG reader, against pycrg (the official OpenCRG C library)."""
+"""Tests of replay.crg: the OpenCRG reader, against pycrg (the official OpenCRG C library)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pycrg
 import pytest
 
-from onboard.crg import SUPPORTED_FORMATS, CrgRoad, read_crg
 from onboard.errors import InputError
 from onboard.profile import classify_profile
+from replay.crg import SUPPORTED_FORMATS, CrgRoad, read_crg
 
 DIR = Path(__file__).resolve().parents[2] / "../shared/data/opencrg"
 SAMPLES = [
