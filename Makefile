@@ -1,6 +1,7 @@
 # The two set-up commands of the README:
 #   make demo   runs the main job on embedded defaults (no hardware, no server)
-#   make test   runs the whole test suite: linter, type checker, pytest
+#   make test   runs the whole test suite: linter (ruff, import-linter's layer
+#               contracts), type checker, pytest
 # Both create ./.venv on first use (it lives in the repo so that
 # ../shared/tools/vcan-vm sees it).
 
@@ -27,6 +28,7 @@ test: $(STAMP) lint typecheck pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check onboard fleet replay motoprofile tests bench
+	$(BIN)/lint-imports
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
@@ -38,4 +40,4 @@ bench: $(STAMP)
 	for f in bench/*.py; do $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) build *.egg-info .mypy_cache .pytest_cache .ruff_cache .ci-out
+	rm -rf $(VENV) build *.egg-info .mypy_cache .pytest_cache .ruff_cache .import_linter_cache .ci-out
