@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml setup.py onboard/durability/_fourpoint.c replay/loads/_
 		onboard/_records.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[test]'
+	$(BIN)/pip install -q -e '.[test,fleet,dev]'
 	touch $(STAMP)
 
 install: $(STAMP)

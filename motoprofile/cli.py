@@ -3,7 +3,9 @@
 ``motoprofile onboard ...``, ``motoprofile fleet ...``, ``motoprofile replay ...``
 and ``motoprofile demo``. Every command has ``--help``. Errors a user can
 cause (a bad file, a wrong option) print one line saying what to do and exit
-with status 2; anything else is a bug and shows its traceback.
+with status 2; so does a command whose optional ``fleet`` extra is not
+installed (httpx's CLI does the same for its extra). Anything else is a bug and
+shows its traceback.
 """
 
 from __future__ import annotations
@@ -16,6 +18,11 @@ from collections.abc import Sequence
 __all__ = ["main"]
 
 _GROUPS = ("onboard.cli", "fleet.cli", "replay.cli")
+
+#: Top-level modules of the ``fleet`` extra (the service's server and database stack).
+#: A command that needs one and finds it missing says how to install it, in one line,
+#: instead of a traceback: an onboard unit installs motoprofile without them.
+_FLEET_EXTRA_MODULES = frozenset({"alembic", "httptools", "sqlalchemy", "uvicorn", "uvloop"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,6 +72,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args._run(args) or 0)
     except OnboardError as exc:
         print(f"motoprofile: error: {exc}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").partition(".")[0] not in _FLEET_EXTRA_MODULES:
+            raise
+        print(f"motoprofile: error: this command needs the fleet service's packages "
+              f"({exc.name} is not installed): pip install 'motoprofile[fleet]'",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("motoprofile: interrupted", file=sys.stderr)
