@@ -5,15 +5,15 @@ Every error a user can cause derives from :class:`ReplayError`, itself an
 it as one line::
 
     OnboardError
-     +-- ReplayError             anything replay refuses on purpose
-          +-- TrackInputError    a customer profile that cannot become a track
-          +-- RiderError         a rider (built-in name or TOML file) that is unknown or impossible
-          +-- OutputError        an output directory that exists, or files that cannot be written
-          +-- FleetRequestError  the fleet service could not be asked (network, HTTP status, token)
-          +-- RideMismatchError  a classified log and a loads file that are not one ride
-          +-- ExecutorError      an --executor specification that cannot be used
+     +-- ReplayError                anything replay refuses on purpose
+          +-- TrackInputError       a customer profile that cannot become a track
+          +-- RiderError            a rider (built-in name or TOML file) unknown or impossible
+          +-- OutputError           an output folder that exists, or files that cannot be written
+          +-- FleetRequestError     the fleet service could not be asked (network, status, token)
+          +-- RideMismatchError     a classified log and a loads file that are not one ride
+          +-- ExecutorError         an executor specification that cannot be used
           +-- EquivalentTrackError  a damage table or share that cannot give an equivalent track
-          +-- ShortTrackError    a selection that cannot be laid out as a short track, or ridden
+          +-- ShortTrackError       a selection that cannot be laid out as a short track or ridden
 
 The modules that raise the last three import them from here and name them
 in their ``__all__`` too (``replay.equivalent.EquivalentTrackError`` is the
