@@ -8,17 +8,18 @@
  * classified_log.py, used when this module is not built; tests check that both
  * give the same verdicts and values.
  *
- * extract(records, t_s, distance_m, speed_mps, curvature_1pm, class_index)
- *   records: a list; the five outputs are writable buffers of len(records)
- *   float64 (the first four) and int64 (class_index).
+ * extract(records, t_s, distance_m, speed_mps, curvature_1pm, accel_lon_mps2, class_index)
+ *   records: a list; the six outputs are writable buffers of len(records)
+ *   float64 (the first five) and int64 (class_index).
  *   Returns a dict {reason: seconds} of the unclassified seconds when every
  *   record is an object with numbers (int or float, not bool) for t_s and
  *   distance_m, a number or null for speed_mps and curvature_1pm (which may
  *   be missing; NaN and infinite numbers are refused), a class "A".."H" or
  *   null, and a reason that is null exactly when there is a class (a string
- *   otherwise); null becomes NaN (-1 for the class); gd_n0_m3 and
- *   class_margin_dec may be there too (checked in Python); a record with any
- *   other key is refused. Returns None otherwise. Range checks (>= 0, increasing, the
+ *   otherwise); accel_lon_mps2 may be missing too, else a number or null like
+ *   curvature_1pm; null (and a missing optional key) becomes NaN (-1 for the
+ *   class); gd_n0_m3 and class_margin_dec may be there too (checked in
+ *   Python); a record with any other key is refused. Returns None otherwise. Range checks (>= 0, increasing, the
  *   physical bounds) stay in Python, on the arrays.
  *
  * text_shape(buffer) -> (depth, keys)
@@ -37,7 +38,8 @@
 #include <math.h>
 #include <stdint.h>
 
-static PyObject *k_t, *k_dist, *k_speed, *k_class, *k_reason, *k_curv, *k_gd, *k_margin;
+static PyObject *k_t, *k_dist, *k_speed, *k_class, *k_reason, *k_curv, *k_gd, *k_margin,
+    *k_accel;
 
 /* 1: a number stored in *out; 0: not a number; -1 with an error set. */
 static int number(PyObject *x, double *out) {
@@ -78,19 +80,19 @@ static int writable(PyObject *obj, Py_buffer *view, Py_ssize_t n, Py_ssize_t ite
 }
 
 static PyObject *extract(PyObject *self, PyObject *args) {
-    PyObject *recs, *o[5];
-    if (!PyArg_ParseTuple(args, "O!OOOOO", &PyList_Type, &recs, &o[0], &o[1], &o[2], &o[3],
-                          &o[4]))
+    PyObject *recs, *o[6];
+    if (!PyArg_ParseTuple(args, "O!OOOOOO", &PyList_Type, &recs, &o[0], &o[1], &o[2], &o[3],
+                          &o[4], &o[5]))
         return NULL;
     Py_ssize_t n = PyList_GET_SIZE(recs);
-    Py_buffer v[5];
+    Py_buffer v[6];
     int got = 0;
-    for (; got < 5; got++)
-        if (writable(o[got], &v[got], n, got == 4 ? (Py_ssize_t)sizeof(int64_t)
+    for (; got < 6; got++)
+        if (writable(o[got], &v[got], n, got == 5 ? (Py_ssize_t)sizeof(int64_t)
                                                   : (Py_ssize_t)sizeof(double)) < 0)
             goto fail;
-    double *t = v[0].buf, *d = v[1].buf, *s = v[2].buf, *c = v[3].buf;
-    int64_t *k = v[4].buf;
+    double *t = v[0].buf, *d = v[1].buf, *s = v[2].buf, *c = v[3].buf, *a = v[4].buf;
+    int64_t *k = v[5].buf;
     PyObject *counts = PyDict_New();
     if (counts == NULL) goto fail;
     int ok = 1;
@@ -108,15 +110,19 @@ static PyObject *extract(PyObject *self, PyObject *args) {
         }
         PyObject *xc = PyDict_GetItemWithError(r, k_curv); /* optional */
         if (xc == NULL && PyErr_Occurred()) break;
+        PyObject *xa = PyDict_GetItemWithError(r, k_accel); /* optional */
+        if (xa == NULL && PyErr_Occurred()) break;
         /* the certainty keys are optional too (checked in Python where a log has them) */
         int gd = PyDict_Contains(r, k_gd), margin = PyDict_Contains(r, k_margin);
         if (gd < 0 || margin < 0) break;
-        if (PyDict_GET_SIZE(r) != 5 + (xc != NULL) + gd + margin) { /* a key of no record */
+        if (PyDict_GET_SIZE(r) != 5 + (xc != NULL) + (xa != NULL) + gd + margin) {
+            /* a key of no record */
             ok = 0;
             break;
         }
         if (number(xt, &t[i]) != 1 || number(xd, &d[i]) != 1 ||
-            !number_or_null(xs, &s[i]) || !number_or_null(xc, &c[i])) {
+            !number_or_null(xs, &s[i]) || !number_or_null(xc, &c[i]) ||
+            !number_or_null(xa, &a[i])) {
             ok = 0;
             break;
         }
@@ -142,7 +148,7 @@ static PyObject *extract(PyObject *self, PyObject *args) {
             k[i] = (int64_t)(letter - 'A');
         }
     }
-    for (int j = 0; j < 5; j++) PyBuffer_Release(&v[j]);
+    for (int j = 0; j < 6; j++) PyBuffer_Release(&v[j]);
     if (PyErr_Occurred()) {
         Py_DECREF(counts);
         return NULL;
@@ -240,7 +246,9 @@ PyMODINIT_FUNC PyInit__records(void) {
     k_curv = PyUnicode_InternFromString("curvature_1pm");
     k_gd = PyUnicode_InternFromString("gd_n0_m3");
     k_margin = PyUnicode_InternFromString("class_margin_dec");
-    if (!k_t || !k_dist || !k_speed || !k_class || !k_reason || !k_curv || !k_gd || !k_margin)
+    k_accel = PyUnicode_InternFromString("accel_lon_mps2");
+    if (!k_t || !k_dist || !k_speed || !k_class || !k_reason || !k_curv || !k_gd || !k_margin
+        || !k_accel)
         return NULL;
     return PyModule_Create(&module);
 }

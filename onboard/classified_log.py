@@ -31,6 +31,17 @@ and 0.001 decade, which also keeps a log the same whatever chunks its
 samples came in (the spectra of a batch of windows may differ in the last
 bit).
 
+Longitudinal (added without a new schema version, as the certainty keys):
+a second may carry ``accel_lon_mps2``, its mean longitudinal acceleration in
+m/s^2 from the speed signal (:mod:`onboard.longitudinal`; absent or null
+where there is none), and ``histograms`` may hold ``longitudinal``, the
+acceleration x speed histogram those values give (the same check as the
+lateral one). Every log this version writes has it. A log without it, from
+an earlier motoprofile, is valid: :func:`log_notes` says that its seconds
+have no longitudinal record (the fleet counts them as unmeasured in
+longitudinal rankings, never as zero damage); a log whose seconds carry
+accelerations must carry their histogram.
+
 The document is closed: a key the schema does not name (at the top level, in
 a record, a curve or the histograms) is refused, not dropped, so nothing but
 the log is stored and a misspelt key is not lost silently. ``vehicle_model``
@@ -57,6 +68,9 @@ would poison a customer's):
   :data:`MAX_CURVATURE_1PM` (10 1/m, a 0.1 m radius; the tightest turn of a
   motorcycle has a radius of about 2 m, the curve detector gives at most
   g tan(1.2 rad) / (2.5 m/s)^2 = 4 1/m);
+- a per-second ``accel_lon_mps2`` is at most :data:`MAX_ACCEL_LON_MPS2`
+  (20 m/s^2, 2 g) either way (braking records of racing motorcycles are
+  about 1.5 g; the speed signal's resampler refuses larger jumps anyway);
 - there are at most ``max(1, duration_s)`` curves (one a second) and each
   ``rejected_frames`` count is at most :data:`MAX_FRAMES_PER_S` x
   ``max(1 s, duration_s)``, with at most :data:`MAX_REASONS` reasons of at
@@ -92,8 +106,10 @@ from onboard.curves import Curve
 from onboard.errors import InputError, SchemaError
 from onboard.histograms import (
     ROAD_CLASSES,
+    STANDSTILL_BELOW_MPS,
     HistogramTable,
     LateralHistogram,
+    LongitudinalHistogram,
     VerticalHistogram,
     validate_histogram_json,
 )
@@ -106,6 +122,7 @@ except ImportError:  # pragma: no cover - no C compiler at install
 
 __all__ = [
     "LOG_ID_NAMESPACE",
+    "MAX_ACCEL_LON_MPS2",
     "MAX_CURVATURE_1PM",
     "MAX_DURATION_S",
     "MAX_FRAMES_PER_S",
@@ -127,12 +144,14 @@ __all__ = [
     "json_key_count",
     "json_text_shape",
     "loads_checked",
+    "log_notes",
     "make_log_id",
     "read_classified_log",
     "second_from_json",
     "second_to_json",
     "summarise",
     "to_json_dict",
+    "unmeasured_longitudinal",
     "validate_classified_log",
     "vehicle_fingerprint",
     "vehicle_id_problem",
@@ -177,14 +196,19 @@ _TOP_KEYS = (
 _TOP_ALLOWED = frozenset(("schema", *_TOP_KEYS, "gps"))
 _CERTAINTY_KEYS = ("gd_n0_m3", "class_margin_dec")
 """Optional keys of a classified second: how sure its class is (see the docstring)."""
+_ACCEL_KEY = "accel_lon_mps2"
+"""Optional key of a second: its mean longitudinal acceleration (see the docstring)."""
 _RECORD_ALLOWED = frozenset(("t_s", "distance_m", "speed_mps", "class", "reason",
-                             "curvature_1pm", *_CERTAINTY_KEYS))
+                             "curvature_1pm", *_CERTAINTY_KEYS, _ACCEL_KEY))
 _HISTOGRAM_ALLOWED = {
     "vertical": frozenset(("rows", "speed_bins_mps", "counts", "distance_m",
                            "above_top_speed_s")),
     "lateral": frozenset(("rows", "speed_bins_mps", "counts", "distance_m",
                           "above_top_speed_s", "invalid_cell_s")),
+    "longitudinal": frozenset(("rows", "speed_bins_mps", "counts", "distance_m",
+                               "above_top_speed_s")),
 }
+_OPTIONAL_HISTOGRAMS = frozenset(("longitudinal",))
 _TOL_S = 1e-6
 _TOL_M = 1e-6
 _MAX_LISTED = 20
@@ -195,6 +219,8 @@ MAX_DURATION_S = 7 * 86400.0
 """Longest log, s (a week)."""
 MAX_CURVATURE_1PM = 10.0
 """Largest curvature a log may hold, 1/m (a radius of 0.1 m)."""
+MAX_ACCEL_LON_MPS2 = 20.0
+"""Largest per-second longitudinal acceleration (either sign) a log may hold, m/s^2 (2 g)."""
 MAX_FRAMES_PER_S = 100_000
 """Most rejected frames per second of log and reason (five saturated 1 Mbit/s CAN buses
 carry about 100,000 frames a second)."""
@@ -228,7 +254,9 @@ class SecondRecord:
     "standstill", "gap"), else ``reason`` is None; ``curvature_1pm``: mean
     |c| in 1/m of its samples inside curves, None if none is; ``gd_n0_m3``
     and ``class_margin_dec``: the class's ``G_d(n0)`` estimate (m^3) and its
-    margin to the nearer class boundary (decades), None if not given.
+    margin to the nearer class boundary (decades), None if not given;
+    ``accel_lon_mps2``: its mean longitudinal acceleration in m/s^2 (None if
+    there is none).
     """
 
     t_s: float
@@ -239,14 +267,17 @@ class SecondRecord:
     curvature_1pm: float | None = None
     gd_n0_m3: float | None = None
     class_margin_dec: float | None = None
+    accel_lon_mps2: float | None = None
 
 
 @dataclass(frozen=True)
 class LogHistograms:
-    """The two histograms of a log (seconds and distance per cell)."""
+    """The histograms of a log (seconds and distance per cell); ``longitudinal`` is None
+    in a log of an earlier motoprofile, which did not measure it."""
 
     vertical: HistogramTable
     lateral: HistogramTable
+    longitudinal: HistogramTable | None = None
 
 
 @dataclass(frozen=True)
@@ -327,29 +358,51 @@ def make_log_id(vehicle_id: str, start_time: datetime | str, source_digest: str)
     return str(uuid.uuid5(LOG_ID_NAMESPACE, key))
 
 
-def histograms_from_records(records: Iterable[SecondRecord]) -> LogHistograms:
-    """The vertical and lateral histograms that per-second records give.
+def histograms_from_records(records: Iterable[SecondRecord], *,
+                            longitudinal: bool = True) -> LogHistograms:
+    """The histograms that per-second records give.
 
     A second counts in the vertical histogram if it has a class, in the
-    lateral one if it has a curvature; both need a speed of at least 2.5 m/s.
+    lateral one if it has a curvature, in the longitudinal one if it has an
+    acceleration; all need a speed of at least 2.5 m/s. ``longitudinal=False``
+    leaves the longitudinal histogram out (a log of an earlier motoprofile).
     """
     recs = list(records)
     letter = {c: i for i, c in enumerate(ROAD_CLASSES)}
+
+    def column(values: Iterable[float | None]) -> np.ndarray:
+        return np.array([math.nan if x is None else x for x in values], dtype=float)
+
     return _histograms(
-        np.array([math.nan if r.speed_mps is None else r.speed_mps for r in recs], dtype=float),
+        column(r.speed_mps for r in recs),
         np.array([r.distance_m for r in recs], dtype=float),
         np.array([-1 if r.road_class is None else letter[r.road_class] for r in recs], dtype=int),
-        np.array([math.nan if r.curvature_1pm is None else r.curvature_1pm for r in recs],
-                 dtype=float))
+        column(r.curvature_1pm for r in recs),
+        column(r.accel_lon_mps2 for r in recs) if longitudinal else None)
 
 
 def _histograms(speed: np.ndarray, dist: np.ndarray, klass: np.ndarray,
-                curv: np.ndarray) -> LogHistograms:
+                curv: np.ndarray, accel: np.ndarray | None = None) -> LogHistograms:
     vert, lat = VerticalHistogram(), LateralHistogram()
+    lon = LongitudinalHistogram() if accel is not None else None
     if speed.size:
         vert.add(klass, speed, dist)
         lat.add(curv, speed, dist)
-    return LogHistograms(vertical=vert.table(), lateral=lat.table())
+        if lon is not None and accel is not None:
+            lon.add(accel, speed, dist)
+    return LogHistograms(vertical=vert.table(), lateral=lat.table(),
+                         longitudinal=lon.table() if lon is not None else None)
+
+
+def unmeasured_longitudinal(speed_mps: Iterable[float | None],
+                            distance_m: Iterable[float]) -> tuple[int, float]:
+    """Seconds and distance (m) that a log without a longitudinal histogram would have
+    counted in it: its records with a speed of at least 2.5 m/s. The fleet keeps them
+    as the customer's unmeasured longitudinal exposure."""
+    v = np.array([math.nan if x is None else x for x in speed_mps], dtype=float)
+    d = np.asarray(list(distance_m), dtype=float)
+    moving = np.isfinite(v) & (v >= STANDSTILL_BELOW_MPS)
+    return int(moving.sum()), float(d[moving].sum()) if d.size else 0.0
 
 
 def _none_if_nan(x: float | None) -> float | None:
@@ -381,6 +434,8 @@ def to_json_dict(log: ClassifiedLog) -> dict[str, Any]:
         "rejected_frames": dict(log.rejected_frames),
         "unclassified_seconds": log.unclassified_seconds,
     }
+    if log.histograms.longitudinal is not None:
+        d["histograms"]["longitudinal"] = log.histograms.longitudinal.to_json()
     if log.gps is not None:
         d["gps"] = dict(log.gps)
     problems = validate_classified_log(d)
@@ -416,6 +471,9 @@ def from_json_dict(d: Any) -> ClassifiedLog:
         histograms=LogHistograms(
             vertical=HistogramTable.from_json(d["histograms"]["vertical"], "vertical"),
             lateral=HistogramTable.from_json(d["histograms"]["lateral"], "lateral"),
+            longitudinal=HistogramTable.from_json(d["histograms"]["longitudinal"],
+                                                  "longitudinal")
+            if "longitudinal" in d["histograms"] else None,
         ),
         rejected_frames={k: int(v) for k, v in d["rejected_frames"].items()},
         gps=d.get("gps"),
@@ -424,7 +482,7 @@ def from_json_dict(d: Any) -> ClassifiedLog:
 
 def second_to_json(r: SecondRecord) -> dict[str, Any]:
     """One per-second record as JSON (``class`` is the key of ``road_class``; the
-    certainty keys only where they have a value)."""
+    certainty keys and ``accel_lon_mps2`` only where they have a value)."""
     out = {
         "t_s": r.t_s,
         "distance_m": r.distance_m,
@@ -433,7 +491,7 @@ def second_to_json(r: SecondRecord) -> dict[str, Any]:
         "reason": r.reason,
         "curvature_1pm": _none_if_nan(r.curvature_1pm),
     }
-    for key in _CERTAINTY_KEYS:
+    for key in (*_CERTAINTY_KEYS, _ACCEL_KEY):
         value = _none_if_nan(getattr(r, key))
         if value is not None:
             out[key] = value
@@ -449,7 +507,8 @@ def second_from_json(r: Mapping[str, Any]) -> SecondRecord:
         road_class=r.get("class"),
         reason=r.get("reason"),
         curvature_1pm=None if r.get("curvature_1pm") is None else float(r["curvature_1pm"]),
-        **{k: None if r.get(k) is None else float(r[k]) for k in _CERTAINTY_KEYS},
+        **{k: None if r.get(k) is None else float(r[k]) for k in (*_CERTAINTY_KEYS,
+                                                                   _ACCEL_KEY)},
     )
 
 
@@ -772,11 +831,12 @@ def validate_classified_log(d: Any) -> list[str]:
             n_before = len(problems)
             for kind in h:
                 if kind not in _HISTOGRAM_ALLOWED:
-                    add(f"histograms: unknown key {_short(repr(kind))} (only 'vertical' and "
-                        "'lateral')")
+                    add(f"histograms: unknown key {_short(repr(kind))} (only 'vertical', "
+                        "'lateral' and 'longitudinal')")
             for kind, allowed in _HISTOGRAM_ALLOWED.items():
                 if kind not in h:
-                    add(f"histograms.{kind}: missing")
+                    if kind not in _OPTIONAL_HISTOGRAMS:
+                        add(f"histograms.{kind}: missing")
                     continue
                 problems.extend(validate_histogram_json(h[kind], kind, f"histograms.{kind}"))
                 if isinstance(h[kind], Mapping) and (extra := [k for k in h[kind]
@@ -797,7 +857,27 @@ def validate_classified_log(d: Any) -> list[str]:
                     "per-second records")
         if hists_ok:
             _check_histograms_match(d["histograms"], cols, add)
+        if (isinstance(d.get("histograms"), Mapping) and "longitudinal" not in d["histograms"]
+                and np.isfinite(cols.accel_lon_mps2).any()):
+            add(f"histograms.longitudinal: missing, but seconds carry {_ACCEL_KEY}: a log "
+                "with accelerations carries their histogram")
     return problems
+
+
+def log_notes(log: ClassifiedLog | Mapping[str, Any]) -> list[str]:
+    """What a valid log lacks that a log of this version has, one sentence each (empty
+    for a log of this version). Today: the longitudinal histogram, which logs written
+    before motoprofile measured it do not have."""
+    if isinstance(log, ClassifiedLog):
+        has = log.histograms.longitudinal is not None
+    else:
+        h = log.get("histograms")
+        has = isinstance(h, Mapping) and "longitudinal" in h
+    if has:
+        return []
+    return ["longitudinal: no histogram in this log (written before motoprofile measured "
+            "longitudinal acceleration): its seconds are unmeasured in longitudinal "
+            "rankings, not zero damage"]
 
 
 def _validate_counts(d: Mapping[str, Any], duration: float | None, add: Any) -> None:
@@ -838,6 +918,7 @@ class _Columns:
     class_index: np.ndarray  # -1 where null
     curvature_1pm: np.ndarray  # NaN where null
     unclassified: dict[str, int]  # reason -> seconds
+    accel_lon_mps2: np.ndarray = field(default_factory=lambda: np.zeros(0))  # NaN: null/absent
 
 
 def _floats(col: tuple[Any, ...]) -> np.ndarray:
@@ -848,11 +929,17 @@ def _floats(col: tuple[Any, ...]) -> np.ndarray:
 
 
 def _ranges_ok(t_s: np.ndarray, distance_m: np.ndarray, speed_mps: np.ndarray,
-               curvature_1pm: np.ndarray, duration_s: float | None) -> bool:
+               curvature_1pm: np.ndarray, duration_s: float | None,
+               accel_lon_mps2: np.ndarray | None = None) -> bool:
     """The range checks both extractors share, on the columns (NaN where null): finite
     start times from 0, at least 1 s apart, the last second ending within
     ``duration_s``; finite distances in 0 .. MAX_SPEED_MPS x 1 s; speeds in 0 ..
-    MAX_SPEED_MPS and curvatures in 0 .. MAX_CURVATURE_1PM (not infinite)."""
+    MAX_SPEED_MPS and curvatures in 0 .. MAX_CURVATURE_1PM (not infinite);
+    accelerations within +-MAX_ACCEL_LON_MPS2."""
+    if accel_lon_mps2 is not None and accel_lon_mps2.size and (
+            np.isinf(accel_lon_mps2).any()
+            or (np.abs(np.nan_to_num(accel_lon_mps2)) > MAX_ACCEL_LON_MPS2).any()):
+        return False
     if not (np.all(np.isfinite(t_s)) and t_s[0] >= 0
             and np.all(np.diff(t_s) >= 1.0 - _TOL_S)):
         return False
@@ -877,7 +964,7 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
     """
     if not recs:
         empty = np.zeros(0)
-        return _Columns(empty, empty, empty, np.zeros(0, dtype=int), empty, {})
+        return _Columns(empty, empty, empty, np.zeros(0, dtype=int), empty, {}, empty)
     if _records is not None and type(recs) is list:
         compiled = _columns_compiled(recs, duration)
         if compiled is not None:
@@ -895,25 +982,29 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
                                                     itertools.repeat("curvature_1pm")))
         for key in _CERTAINTY_KEYS:  # optional, checked by _validate_certainty
             keys_expected += sum(map(operator.contains, recs, itertools.repeat(key)))
+        n_accel = sum(map(operator.contains, recs, itertools.repeat(_ACCEL_KEY)))
+        keys_expected += n_accel
+        accel = tuple(r.get(_ACCEL_KEY) for r in recs) if n_accel else (None,) * len(recs)
         if sum(map(len, recs)) != keys_expected:  # a key of no record
             return None
     except (TypeError, KeyError, AttributeError):
         return None
     if not (set(map(type, t)) <= _NUMBER_TYPES and set(map(type, dist)) <= _NUMBER_TYPES
             and set(map(type, speed)) <= _NUMBER_OR_NONE
-            and set(map(type, curv)) <= _NUMBER_OR_NONE):
+            and set(map(type, curv)) <= _NUMBER_OR_NONE
+            and set(map(type, accel)) <= _NUMBER_OR_NONE):
         return None
     kinds = set(klass)
     if not kinds <= _CLASS_INDEX.keys():
         return None
     try:
         ta, da = np.array(t, dtype=float), np.array(dist, dtype=float)
-        sa, ca = _floats(speed), _floats(curv)
+        sa, ca, aa = _floats(speed), _floats(curv), _floats(accel)
     except OverflowError:  # an int beyond any double
         return None
-    if not _ranges_ok(ta, da, sa, ca, duration):
+    if not _ranges_ok(ta, da, sa, ca, duration, aa):
         return None
-    for col, xs in ((speed, sa), (curv, ca)):
+    for col, xs in ((speed, sa), (curv, ca), (accel, aa)):
         # NaN only where the record says null: a NaN number is as invalid as inf
         if int(np.count_nonzero(np.isnan(xs))) != col.count(None):
             return None
@@ -928,23 +1019,23 @@ def _columns(recs: list[Any], duration: float | None) -> _Columns | None:
         unclassified.update(why[i] for i in np.flatnonzero(index < 0).tolist())
         if any(not (isinstance(w, str) and _REASON_RE.match(w)) for w in unclassified):
             return None
-    return _Columns(ta, da, sa, index, ca, dict(unclassified))
+    return _Columns(ta, da, sa, index, ca, dict(unclassified), aa)
 
 
 def _columns_compiled(recs: list[Any], duration: float | None) -> _Columns | None:
     """:func:`_columns` with the one-pass C extractor (:mod:`onboard._records`); the
     range checks are the same numpy ones (:func:`_ranges_ok`)."""
     n = len(recs)
-    ta, da, sa, ca = (np.empty(n) for _ in range(4))
+    ta, da, sa, ca, aa = (np.empty(n) for _ in range(5))
     index = np.empty(n, dtype=np.int64)
-    unclassified = _records.extract(recs, ta, da, sa, ca, index)
+    unclassified = _records.extract(recs, ta, da, sa, ca, aa, index)
     if unclassified is None:
         return None
-    if not _ranges_ok(ta, da, sa, ca, duration):
+    if not _ranges_ok(ta, da, sa, ca, duration, aa):
         return None
     if any(not _REASON_RE.match(w) for w in unclassified):
         return None
-    return _Columns(ta, da, sa, index, ca, unclassified)
+    return _Columns(ta, da, sa, index, ca, unclassified, aa)
 
 
 def _record_problems(i: int, r: Any, prev_t: float, duration: float | None) -> list[str]:
@@ -986,6 +1077,13 @@ def _record_problems(i: int, r: Any, prev_t: float, duration: float | None) -> l
         elif x is not None and x > most:
             bad.append(f"{p}.{key}: {x} {unit} is above {most:g} {unit}, more than a "
                        "motorcycle does")
+    a = r.get(_ACCEL_KEY)
+    if a is not None and not _num(a):
+        bad.append(f"{p}.{_ACCEL_KEY}: must be a finite number or null, got "
+                   f"{_short(repr(a))}")
+    elif a is not None and abs(a) > MAX_ACCEL_LON_MPS2:
+        bad.append(f"{p}.{_ACCEL_KEY}: {a} m/s^2 is beyond +-{MAX_ACCEL_LON_MPS2:g} m/s^2 "
+                   "(2 g), more than a motorcycle brakes or accelerates")
     k, why = r["class"], r["reason"]
     if k is not None and k not in ROAD_CLASSES:
         bad.append(f"{p}.class: must be one of {list(ROAD_CLASSES)} or null, got "
@@ -1096,9 +1194,14 @@ def _validate_curves(curves: Any, duration: float | None, distance_m: Any, add: 
 
 def _check_histograms_match(h: Mapping[str, Any], cols: _Columns, add: Any) -> None:
     expected = _histograms(cols.speed_mps, cols.distance_m, cols.class_index,
-                           cols.curvature_1pm)
-    for kind in ("vertical", "lateral"):
-        want: HistogramTable = getattr(expected, kind)
+                           cols.curvature_1pm,
+                           cols.accel_lon_mps2 if "longitudinal" in h else None)
+    for kind in ("vertical", "lateral", "longitudinal"):
+        if kind not in h:
+            continue
+        want = getattr(expected, kind)
+        if want is None:  # pragma: no cover - built above exactly when the log has it
+            continue
         got = h[kind]
         counts = np.asarray(got["counts"], dtype=float)
         if not np.array_equal(counts, want.counts_array()):
@@ -1163,6 +1266,15 @@ def summarise(log: ClassifiedLog) -> str:
     lat = log.histograms.lateral
     if lat.invalid_cell_s:
         lines.append(f"  lateral seconds above 1 g cells: {lat.invalid_cell_s} s")
+    lon = log.histograms.longitudinal
+    if lon is None:
+        lines.extend(f"  {note}" for note in log_notes(log))
+    else:
+        counts = lon.counts_array()
+        braking, accelerating = int(counts[:5].sum()), int(counts[6:].sum())
+        hard = int(counts[:3].sum())
+        lines.append(f"  longitudinal: {braking} s braking, {accelerating} s accelerating "
+                     f"(0.1 g or more; {hard} s braking at 0.5 g or more)")
     if log.rejected_frames:
         text = ", ".join(f"{k} {v}" for k, v in sorted(log.rejected_frames.items()))
         lines.append(f"  rejected frames: {text}")

@@ -3,8 +3,10 @@
 A damage matrix gives, for one load (e.g. ``fz_front_n``), the pseudo-damage
 of one second of riding in each cell of the histogram axes of
 :mod:`onboard.histograms`: ISO 8608 class x speed bin for ``kind``
-``"vertical"`` (thesis Table 4.2, values e.g. Table 4.6) or curvature row x
-speed bin for ``"lateral"`` (Table 5.2, values e.g. Table 5.3). A cell is
+``"vertical"`` (thesis Table 4.2, values e.g. Table 4.6), curvature row x
+speed bin for ``"lateral"`` (Table 5.2, values e.g. Table 5.3) or
+longitudinal acceleration row x speed bin for ``"longitudinal"`` (braking
+and acceleration, the thesis' outlook in Section 5.5). A cell is
 ``null`` where the thesis leaves it empty: special and misuse loads
 (Fig. 4.10) that are not service load, and for lateral matrices every cell
 with ``v_j^2 c_i > 1 g``, which must be null. Values are non-negative
@@ -26,7 +28,8 @@ first), not in the printed order of the thesis tables (H on top).
 :func:`damage_scores` is the ranking maths: the total damage score of each
 customer k, ``d_tot(k) = sum_ij n_ij(k) d_ij`` over the cells with a value
 (Eq. 4.2 for vertical, Eq. 5.6 for lateral matrices, whose ``J(i)`` limit
-is exactly the set of non-null cells), and the seconds each customer spent
+is exactly the set of non-null cells; the same product with a longitudinal
+matrix), and the seconds each customer spent
 in null cells, reported as uncovered exposure rather than counted as zero
 damage.
 
@@ -49,6 +52,7 @@ import numpy as np
 from onboard.errors import InputError, SchemaError
 from onboard.histograms import (
     LATERAL_ROWS_1PM,
+    LONGITUDINAL_ROWS_MPS2,
     ROAD_CLASSES,
     SPEED_BINS_MPS,
     lateral_valid_cells,
@@ -71,7 +75,7 @@ __all__ = [
 ]
 
 SCHEMA = "motoprofile.damage-matrix/1"
-KINDS = ("vertical", "lateral")
+KINDS = ("vertical", "lateral", "longitudinal")
 STATISTICS = ("median", "min", "max")
 
 _: None = None
@@ -99,7 +103,9 @@ _MAX_LISTED = 20
 
 
 def _rows(kind: str) -> tuple[str, ...] | tuple[float, ...]:
-    return ROAD_CLASSES if kind == "vertical" else LATERAL_ROWS_1PM
+    if kind == "vertical":
+        return ROAD_CLASSES
+    return LATERAL_ROWS_1PM if kind == "lateral" else LONGITUDINAL_ROWS_MPS2
 
 
 @dataclass(frozen=True)
@@ -122,7 +128,8 @@ class DamageMatrix:
 
     @property
     def rows(self) -> tuple[str, ...] | tuple[float, ...]:
-        """Row labels: class letters A..H or curvatures in 1/m (descending)."""
+        """Row labels: class letters A..H, curvatures in 1/m (descending) or
+        accelerations in m/s^2 (ascending)."""
         return _rows(self.kind)
 
     @property
@@ -214,7 +221,7 @@ def validate_damage_matrix(d: Any) -> list[str]:
 
     Checks the schema version, the load name (:data:`LOAD_NAME_RE`), kind,
     statistic, source, that ``rows`` and ``speed_bins_mps`` are exactly the
-    histogram axes, the shape (8 x 12 or 12 x 12), that every value is a
+    histogram axes, the shape (8, 12 or 11 rows x 12), that every value is a
     finite number >= 0 or null, that at least one cell has a value and, for
     lateral matrices, that every cell with ``v^2 c > 1 g`` is null. Unknown
     keys are errors, so a misspelt key is not silently ignored.
@@ -236,7 +243,7 @@ def validate_damage_matrix(d: Any) -> list[str]:
                         f"letters, digits, '_', '.', '-'), got {load!r}")
     kind = d.get("kind")
     if "kind" in d and kind not in KINDS:
-        problems.append(f"kind: must be 'vertical' or 'lateral', got {kind!r}")
+        problems.append(f"kind: must be 'vertical', 'lateral' or 'longitudinal', got {kind!r}")
     if "statistic" in d and d["statistic"] not in STATISTICS:
         problems.append(f"statistic: must be one of {list(STATISTICS)}, got {d['statistic']!r}")
     if "source" in d and not (isinstance(d["source"], str) and len(d["source"]) <= 500):
@@ -257,8 +264,9 @@ def validate_damage_matrix(d: Any) -> list[str]:
             ok = rows == list(ROAD_CLASSES)
         else:
             ok = (isinstance(rows, list) and len(rows) == len(want)
-                  and all(_is_value(r) for r in rows)
-                  and np.allclose(rows, want, rtol=1e-3, atol=0.0))
+                  and all(isinstance(r, int | float) and not isinstance(r, bool)
+                          and math.isfinite(r) for r in rows)
+                  and np.allclose(rows, want, rtol=1e-3, atol=1e-9))
         if not ok:
             shown = list(want) if kind == "vertical" else [round(float(r), 4) for r in want]
             problems.append(f"rows: a {kind} matrix must have the rows {shown} "

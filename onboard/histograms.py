@@ -1,10 +1,13 @@
 """Speed-binned histograms n_ij of seconds (thesis Eq. 4.2 and 5.6).
 
-Two accumulators, fed once per second of riding:
+Three accumulators, fed once per second of riding:
 
 * :class:`VerticalHistogram`: ISO 8608 class A..H (rows) x speed bin
   (columns), thesis Table 4.2.
 * :class:`LateralHistogram`: curvature row x speed bin, thesis Table 5.2.
+* :class:`LongitudinalHistogram`: longitudinal acceleration row x speed bin
+  (the braking and acceleration matrices the thesis' outlook asks for,
+  Section 5.5).
 
 Both count seconds (``counts``) and keep the distance travelled in each cell
 beside them (``distance_m``). Axes, shared with the damage matrices so that a
@@ -25,6 +28,15 @@ ranking is a cell-by-cell product:
   if ``v_j^2 c_i <= 1 g`` (with a 1e-9 relative tolerance so the diagonal is
   valid); seconds landing in invalid cells stay in ``counts`` and are also
   reported as ``invalid_cell_s`` (the fleet has no damage score there).
+* Longitudinal rows: mean longitudinal accelerations of a second (from the
+  speed signal, :mod:`onboard.longitudinal`) at the centres ``-1 g, -0.8 g,
+  ..., 0, ..., +1 g`` in steps of 0.2 g (braking first; ``g = 9.81 m/s^2``
+  as for the lateral axis), in m/s^2. An acceleration belongs to the nearest
+  centre, one exactly between two goes to the larger magnitude; beyond the
+  outer centres it goes to the outer row. The 0 row (``|a| < 0.1 g``) is
+  steady riding. Every cell is valid. A count is a second with a mean speed
+  of at least 2.5 m/s and an acceleration (a second without one, e.g. in a
+  gap of the speed signal, is not counted).
 
 Chunk invariance: ``add`` processes seconds in order with ``np.add.at`` on the
 running matrices, so any split of the same per-second stream gives identical
@@ -46,17 +58,22 @@ import numpy as np
 from onboard.errors import InputError, SchemaError
 
 __all__ = [
+    "HISTOGRAM_KINDS",
     "LATERAL_AXIS_G_MPS2",
     "LATERAL_ROWS_1PM",
+    "LONGITUDINAL_ROWS_MPS2",
     "ROAD_CLASSES",
     "SPEED_BINS_MPS",
     "STANDSTILL_BELOW_MPS",
     "TOP_SPEED_EDGE_MPS",
     "HistogramTable",
     "LateralHistogram",
+    "LongitudinalHistogram",
     "VerticalHistogram",
     "lateral_row_index",
     "lateral_valid_cells",
+    "longitudinal_row_index",
+    "rows_of",
     "speed_bin_index",
     "validate_histogram_json",
 ]
@@ -73,6 +90,11 @@ LATERAL_AXIS_G_MPS2 = 9.81
 """g used for the lateral axis, as in thesis Table 5.2."""
 LATERAL_ROWS_1PM: tuple[float, ...] = tuple(LATERAL_AXIS_G_MPS2 / v**2 for v in SPEED_BINS_MPS)
 """Lateral rows in 1/m, descending: 1 g at each speed centre (Table 5.2)."""
+LONGITUDINAL_ROWS_MPS2: tuple[float, ...] = tuple(LATERAL_AXIS_G_MPS2 * 0.2 * k
+                                                  for k in range(-5, 6))
+"""Longitudinal rows in m/s^2, ascending: -1 g (hardest braking) .. +1 g in 0.2 g steps."""
+HISTOGRAM_KINDS: tuple[str, ...] = ("vertical", "lateral", "longitudinal")
+"""The histograms of a classified log (``longitudinal`` since it is computed onboard)."""
 
 _N_SPEED = len(SPEED_BINS_MPS)
 _ROW_BOUNDS_ASC = np.sqrt(np.asarray(LATERAL_ROWS_1PM[:-1]) * np.asarray(LATERAL_ROWS_1PM[1:]))[
@@ -107,6 +129,35 @@ def lateral_row_index(curvature_1pm: np.ndarray | float) -> np.ndarray:
     return np.where(ok, above, -1).astype(np.int64)
 
 
+def longitudinal_row_index(accel_mps2: np.ndarray | float) -> np.ndarray:
+    """Longitudinal row index 0..10 (0 = -1 g) of each acceleration in m/s^2; -1 for NaN.
+
+    Nearest centre of :data:`LONGITUDINAL_ROWS_MPS2`; exactly between two, the
+    larger magnitude; beyond the outer centres, the outer row.
+    """
+    a = np.asarray(accel_mps2, dtype=float)
+    ok = np.isfinite(a)
+    step = LATERAL_AXIS_G_MPS2 * 0.2
+    x = np.where(ok, a, 0.0) / step
+    # round half away from zero: a tie goes to the harder braking or acceleration
+    k = np.sign(x) * np.floor(np.abs(x) + 0.5)
+    k = np.clip(k, -5, 5) + 5
+    return np.where(ok, k, -1).astype(np.int64)
+
+
+def rows_of(kind: str) -> tuple[str, ...] | tuple[float, ...]:
+    """The row labels of a histogram ``kind``: classes, curvatures (1/m) or
+    accelerations (m/s^2)."""
+    if kind == "vertical":
+        return ROAD_CLASSES
+    if kind == "lateral":
+        return LATERAL_ROWS_1PM
+    if kind == "longitudinal":
+        return LONGITUDINAL_ROWS_MPS2
+    raise InputError(f"histogram kind must be one of {', '.join(HISTOGRAM_KINDS)}, got "
+                     f"{kind!r}")
+
+
 def lateral_valid_cells() -> np.ndarray:
     """Boolean 12 x 12 mask of the lateral cells with ``v_j^2 c_i <= 1 g`` (rows x speeds)."""
     c = np.asarray(LATERAL_ROWS_1PM)[:, None]
@@ -121,8 +172,9 @@ _LATERAL_VALID = lateral_valid_cells()
 class HistogramTable:
     """An immutable snapshot of a histogram, as stored in a classified log.
 
-    ``kind`` is ``"vertical"`` (8 rows A..H) or ``"lateral"`` (12 curvature
-    rows); ``counts_s`` are whole seconds, ``distance_m`` metres, both
+    ``kind`` is ``"vertical"`` (8 rows A..H), ``"lateral"`` (12 curvature
+    rows) or ``"longitudinal"`` (11 acceleration rows); ``counts_s`` are whole
+    seconds, ``distance_m`` metres, both
     rows x speed bins; ``above_top_speed_s`` seconds faster than 62.5 m/s
     (included in the last column).
     """
@@ -133,8 +185,9 @@ class HistogramTable:
     above_top_speed_s: int = 0
 
     def __post_init__(self) -> None:
-        if self.kind not in ("vertical", "lateral"):
-            raise InputError(f"histogram kind must be 'vertical' or 'lateral', got {self.kind!r}")
+        if self.kind not in HISTOGRAM_KINDS:
+            raise InputError(f"histogram kind must be one of {', '.join(HISTOGRAM_KINDS)}, "
+                             f"got {self.kind!r}")
         shape = (len(self.rows), _N_SPEED)
         for name in ("counts_s", "distance_m"):
             if np.asarray(getattr(self, name)).shape != shape:
@@ -142,8 +195,8 @@ class HistogramTable:
 
     @property
     def rows(self) -> tuple[str, ...] | tuple[float, ...]:
-        """Row labels: class letters or curvatures in 1/m."""
-        return ROAD_CLASSES if self.kind == "vertical" else LATERAL_ROWS_1PM
+        """Row labels: class letters, curvatures in 1/m or accelerations in m/s^2."""
+        return rows_of(self.kind)
 
     @property
     def speed_bins_mps(self) -> tuple[float, ...]:
@@ -157,8 +210,8 @@ class HistogramTable:
 
     @property
     def invalid_cell_s(self) -> int:
-        """Seconds in cells outside ``v^2 c <= 1 g`` (always 0 for vertical)."""
-        if self.kind == "vertical":
+        """Seconds in cells outside ``v^2 c <= 1 g`` (always 0 but for lateral)."""
+        if self.kind != "lateral":
             return 0
         return int(np.asarray(self.counts_s, dtype=np.int64)[~_LATERAL_VALID].sum())
 
@@ -173,7 +226,7 @@ class HistogramTable:
     @classmethod
     def total(cls, tables: Iterable[HistogramTable], kind: str) -> HistogramTable:
         """Cell-by-cell sum of tables of one kind (a customer's aggregate, say)."""
-        n_rows = len(ROAD_CLASSES) if kind == "vertical" else len(LATERAL_ROWS_1PM)
+        n_rows = len(rows_of(kind))
         counts = np.zeros((n_rows, _N_SPEED), dtype=np.int64)
         dist = np.zeros((n_rows, _N_SPEED))
         above = 0
@@ -236,20 +289,21 @@ def _is_count(x: Any) -> bool:
 
 
 def validate_histogram_json(d: Any, kind: str, where: str = "") -> list[str]:
-    """Every problem of a histogram JSON object of ``kind`` 'vertical' or 'lateral'.
+    """Every problem of a histogram JSON object of ``kind`` 'vertical', 'lateral' or
+    'longitudinal'.
 
     ``where`` prefixes the messages (e.g. ``"histograms.vertical"``). Checks
-    the axes, the shapes (8 x 12 or 12 x 12), non-negative whole counts,
+    the axes, the shapes (8, 12 or 11 rows x 12), non-negative whole counts,
     non-negative finite distances, ``above_top_speed_s`` (a count no larger
     than the last column) and, for lateral, ``invalid_cell_s`` if present.
     """
     p = f"{where}." if where else ""
-    if kind not in ("vertical", "lateral"):
+    if kind not in HISTOGRAM_KINDS:
         return [f"{where or 'histogram'}: unknown kind {kind!r}"]
     if not isinstance(d, Mapping):
         return [f"{where or kind + ' histogram'}: must be an object, got {type(d).__name__}"]
     problems: list[str] = []
-    n_rows = len(ROAD_CLASSES) if kind == "vertical" else len(LATERAL_ROWS_1PM)
+    n_rows = len(rows_of(kind))
     for key in ("rows", "speed_bins_mps", "counts", "distance_m", "above_top_speed_s"):
         if key not in d:
             problems.append(f"{p}{key}: missing")
@@ -258,6 +312,14 @@ def validate_histogram_json(d: Any, kind: str, where: str = "") -> list[str]:
         if kind == "vertical":
             if rows != list(ROAD_CLASSES):
                 problems.append(f"{p}rows: must be {list(ROAD_CLASSES)}, got {rows!r}")
+        elif kind == "longitudinal":
+            if not (isinstance(rows, list) and len(rows) == n_rows
+                    and all(_is_number(r) for r in rows)
+                    and np.allclose(rows, LONGITUDINAL_ROWS_MPS2, rtol=_ROWS_RTOL,
+                                    atol=1e-12)):
+                problems.append(
+                    f"{p}rows: must be the accelerations -1 g .. +1 g in 0.2 g steps (m/s^2) "
+                    f"{[round(r, 6) for r in LONGITUDINAL_ROWS_MPS2]}, got {rows!r}")
         elif not (
             isinstance(rows, list)
             and len(rows) == n_rows
@@ -455,6 +517,36 @@ class VerticalHistogram(_Accumulator):
     def from_json(cls, d: Any) -> VerticalHistogram:
         """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
         return cls.from_table(HistogramTable.from_json(d, "vertical"))
+
+
+class LongitudinalHistogram(_Accumulator):
+    """Seconds per longitudinal acceleration row x speed bin, with distance beside."""
+
+    kind = "longitudinal"
+    n_rows = len(LONGITUDINAL_ROWS_MPS2)
+
+    def add(
+        self,
+        accel_mps2: np.ndarray | float,
+        speed_mps: np.ndarray | float,
+        distance_m: np.ndarray | float,
+    ) -> None:
+        """Count seconds by mean longitudinal acceleration ``accel_mps2`` (m/s^2; NaN =
+        none, skipped), mean ``speed_mps`` (m/s) and ``distance_m`` (m) of each second."""
+        a, v, d = _broadcast(accel_mps2, speed_mps, distance_m)
+        self._add_cells(longitudinal_row_index(a), v, d)
+
+    @classmethod
+    def from_table(cls, t: HistogramTable) -> LongitudinalHistogram:
+        """An accumulator that continues from snapshot ``t``."""
+        h = cls()
+        h._load(t)
+        return h
+
+    @classmethod
+    def from_json(cls, d: Any) -> LongitudinalHistogram:
+        """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
+        return cls.from_table(HistogramTable.from_json(d, "longitudinal"))
 
 
 class LateralHistogram(_Accumulator):

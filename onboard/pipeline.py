@@ -2,16 +2,18 @@
 
 :class:`RideClassifier` is the onboard processing chain after decoding and
 resampling: it takes :class:`onboard.signals.UniformSignals` in chunks (from a
-CSV, a CAN log or a live bus), runs the roughness classifier and the curve
-detector side by side, joins their per-second output into
-:class:`onboard.classified_log.SecondRecord`, and at :meth:`finish` builds
-the classified log with both histograms. Like its parts it is streaming:
-any chunking gives the same log.
+CSV, a CAN log or a live bus), runs the roughness classifier, the curve
+detector and the longitudinal estimator (the acceleration of every second
+from the speed signal, :mod:`onboard.longitudinal`) side by side, joins
+their per-second output into :class:`onboard.classified_log.SecondRecord`,
+and at :meth:`finish` builds the classified log with its three histograms.
+Like its parts it is streaming: any chunking gives the same log.
 
 Each whole second ``k`` of the stream (samples ``[k fs, (k+1) fs)``) becomes
-one record once both the roughness classifier (which waits for the end of
-its analysis window) and the curve detector (which waits until a curve is
-confirmed) have released it. The trailing part of a second at the end of a
+one record once the roughness classifier (which waits for the end of its
+analysis window), the curve detector (which waits until a curve is
+confirmed) and the longitudinal estimator (which waits for the second's
+last sample) have released it. The trailing part of a second at the end of a
 ride is counted in the log's duration and distance but gets no record.
 
 Imports :mod:`onboard` modules only.
@@ -36,6 +38,7 @@ from onboard.classified_log import (
 from onboard.curves import Curve, CurveChunk, CurveDetector, CurveDetectorConfig
 from onboard.errors import ConfigError
 from onboard.iso8608 import CLASSES
+from onboard.longitudinal import AccelChunk, LongitudinalEstimator
 from onboard.roughness import RoughnessClassifier, RoughnessConfig, SecondResults
 from onboard.signals import UniformSignals
 from onboard.vehicle import Vehicle
@@ -94,6 +97,9 @@ class RideClassifier:
         self._per = round(fs_hz)
         self._rough = RoughnessClassifier(vehicle, fs_hz, self.settings.roughness)
         self._curves = CurveDetector(fs_hz, 0.0, self.settings.curves or curve_config_for(vehicle))
+        self._longitudinal = LongitudinalEstimator(fs_hz)
+        self._accel: dict[int, float] = {}
+        self._accel_done = 0
         self._vehicle_id = vehicle_id
         self._start_time = start_time
         self._digest = source_digest
@@ -125,14 +131,15 @@ class RideClassifier:
         self._n_samples += chunk.n_samples
         self._track_tail(chunk.speed_mps)
         self._take(self._rough.push(chunk.speed_mps, chunk.susp_front_m, chunk.susp_rear_m),
-                   self._curves.push(chunk.speed_mps, chunk.lean_rad))
+                   self._curves.push(chunk.speed_mps, chunk.lean_rad),
+                   self._longitudinal.push(chunk.speed_mps))
         return self._join()
 
     def finish(self) -> ClassifiedLog:
         """Flush both detectors and build the classified log."""
         if not self._finished:
             self._finished = True
-            self._take(self._rough.finish(), self._curves.finish())
+            self._take(self._rough.finish(), self._curves.finish(), self._longitudinal.finish())
             self._join()
         records = tuple(self._records)
         tail = self._n_samples - len(records) * self._per
@@ -162,7 +169,10 @@ class RideClassifier:
         self._speed_tail = tail[tail.size - keep:] if keep else np.zeros(0)
         self._tail_speed_sum = float(np.nansum(self._speed_tail))
 
-    def _take(self, rough: SecondResults, curves: CurveChunk) -> None:
+    def _take(self, rough: SecondResults, curves: CurveChunk, accel: AccelChunk) -> None:
+        for k, a in zip(accel.second_index.tolist(), accel.accel_mps2.tolist(), strict=True):
+            self._accel[int(k)] = a
+            self._accel_done = max(self._accel_done, int(k) + 1)
         if len(rough):
             self._rough_out.append(rough)
             self._rough_done = int(rough.second[-1]) + 1
@@ -173,7 +183,7 @@ class RideClassifier:
             self._curv_done = max(self._curv_done, int(k) + 1)
 
     def _join(self) -> list[SecondRecord]:
-        ready = min(self._rough_done, self._curv_done)
+        ready = min(self._rough_done, self._curv_done, self._accel_done)
         start = len(self._records)
         if ready <= start:
             return []
@@ -189,6 +199,7 @@ class RideClassifier:
             ci = int(rough.class_index[i])
             speed = float(rough.speed_mps[i])
             curv = self._curv.pop(k, math.nan)
+            accel = self._accel.pop(k, math.nan)
             out.append(SecondRecord(
                 t_s=float(k),
                 distance_m=float(rough.distance_m[i]),
@@ -199,6 +210,7 @@ class RideClassifier:
                 # Rounded: a chunking's last-bit differences stay out of the log.
                 gd_n0_m3=float(f"{rough.gd_n0_m3[i]:.4g}") if ci >= 0 else None,
                 class_margin_dec=round(float(rough.margin_dec[i]), 3) if ci >= 0 else None,
+                accel_lon_mps2=None if math.isnan(accel) else float(accel),
             ))
         if keep_from is not None:
             self._rough_out = [rough.take(slice(keep_from, None))]

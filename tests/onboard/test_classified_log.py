@@ -37,8 +37,8 @@ FINGERPRINT = vehicle_fingerprint({"name": "demo", "sprung_mass_kg": 280.0})
 RECORDS = (
     SecondRecord(0.0, 1.0, 1.0, None, "standstill"),
     SecondRecord(1.0, 8.0, 8.0, "A"),
-    SecondRecord(2.0, 12.0, 12.0, "B", curvature_1pm=0.02),
-    SecondRecord(3.0, 12.5, 12.5, "B", curvature_1pm=0.03),
+    SecondRecord(2.0, 12.0, 12.0, "B", curvature_1pm=0.02, accel_lon_mps2=0.5),
+    SecondRecord(3.0, 12.5, 12.5, "B", curvature_1pm=0.03, accel_lon_mps2=-5.5),
     SecondRecord(4.0, 0.0, None, None, "gap"),
     SecondRecord(5.0, 20.0, 20.0, "C"),
     SecondRecord(6.0, 64.0, 64.0, "A"),  # above the 62.5 m/s top edge
@@ -100,6 +100,11 @@ def test_document_shape():
     assert d["seconds"][1]["class"] == "A" and d["seconds"][1]["reason"] is None
     assert d["unclassified_seconds"] == {"standstill": 2, "gap": 1}
     v, lat = d["histograms"]["vertical"], d["histograms"]["lateral"]
+    lon = d["histograms"]["longitudinal"]
+    assert lon["rows"] == pytest.approx([0.2 * 9.81 * k for k in range(-5, 6)], abs=1e-12)
+    # 0.5 m/s^2 at 12 m/s (0 g, 10 m/s bin) and -5.5 m/s^2 at 12.5 m/s (-0.6 g, 15 m/s bin)
+    assert lon["counts"][5][1] == 1 and lon["counts"][2][2] == 1
+    assert sum(map(sum, lon["counts"])) == 2 and d["seconds"][3]["accel_lon_mps2"] == -5.5
     assert v["rows"] == list("ABCDEFGH") and len(v["counts"]) == 8
     assert v["speed_bins_mps"] == list(range(5, 61, 5))
     assert lat["rows"][0] == pytest.approx(0.3924, rel=1e-12) and len(lat["counts"]) == 12
@@ -273,6 +278,14 @@ RULES = [
     (_set(["curves", 0, "x"], 1), r"curves\[0\]: unknown key\(s\) 'x'"),
     (_set(["histograms", "diagonal"], {}), "histograms: unknown key 'diagonal'"),
     (_set(["histograms", "vertical", "invalid_cell_s"], 0), "histograms.vertical: unknown key"),
+    # the longitudinal histogram (issue 20): optional, but what the records give
+    (_set(["seconds", 2, "accel_lon_mps2"], 21.0), r"seconds\[2\].accel_lon_mps2: 21.0 m/s\^2"),
+    (_set(["seconds", 2, "accel_lon_mps2"], "fast"), r"seconds\[2\].accel_lon_mps2: must be"),
+    (_set(["seconds", 2, "accel_lon_mps2"], -3.0), r"longitudinal.counts: 2 cell\(s\) disagree"),
+    (_delete(["histograms", "longitudinal"]), "histograms.longitudinal: missing, but seconds"),
+    (_set(["histograms", "longitudinal", "rows", 0], -9.0), "longitudinal.rows: must be the acc"),
+    (lambda d: d["histograms"]["longitudinal"]["counts"].pop(), "longitudinal.counts: must be a "),
+    (_set(["histograms", "longitudinal", "invalid_cell_s"], 0), "longitudinal: unknown key"),
     # free objects: plain JSON, not nested too deep, not too large (issue 15 item 2)
     (_set(["classifier", "deep"], json.loads("[" * 40 + "]" * 40)), "classifier: nested deeper"),
     (_set(["gps", "deep"], json.loads('{"a":' * 40 + "1" + "}" * 40)), "gps: nested deeper"),
@@ -413,6 +426,11 @@ _MUTATIONS = [
     ("extra", None), ("drop+extra", "curvature_1pm"),
     # the optional certainty keys of classified seconds are keys of a record
     ("gd_n0_m3", 2.5e-5), ("class_margin_dec", 0.125), ("gd+drop", "curvature_1pm"),
+    # the optional longitudinal acceleration (issue 20): a number, null, or refused
+    ("accel_lon_mps2", -3.5), ("accel_lon_mps2", 2), ("accel_lon_mps2", None),
+    ("accel_lon_mps2", 20.0), ("accel_lon_mps2", -20.5), ("accel_lon_mps2", float("nan")),
+    ("accel_lon_mps2", float("inf")), ("accel_lon_mps2", True), ("accel_lon_mps2", "1.0"),
+    ("accel+drop", "curvature_1pm"),
 ]
 
 
@@ -434,6 +452,9 @@ def test_the_compiled_record_extractor_agrees_with_its_python_twin(key, value,
         elif key == "gd+drop":  # a certainty key where curvature_1pm is left out
             rec.pop(value)
             rec["gd_n0_m3"] = 1e-5
+        elif key == "accel+drop":  # the acceleration where curvature_1pm is left out
+            rec.pop(value)
+            rec["accel_lon_mps2"] = 1.25
         elif key == "drop+extra":  # as many keys as a record, one of them unknown
             rec.pop(value)
             rec["x"] = 0.0
@@ -450,7 +471,8 @@ def test_the_compiled_record_extractor_agrees_with_its_python_twin(key, value,
     assert (compiled is None) == (python is None), (key, value)
     if python is not None:
         assert compiled is not None
-        for name in ("t_s", "distance_m", "speed_mps", "class_index", "curvature_1pm"):
+        for name in ("t_s", "distance_m", "speed_mps", "class_index", "curvature_1pm",
+                     "accel_lon_mps2"):
             np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name))
         assert compiled.unclassified == python.unclassified
 
