@@ -102,12 +102,11 @@ def test_from_simulated_tracks_to_a_shortened_crg(tmp_path: Path, capsys) -> Non
         w["selected_m"] + w["joins_m"] + w["run_in_m"] + w["run_out_m"], abs=1e-6)
     assert doc["written_length_m"] < doc["segments"] * 15.0 + (doc["segments"] + 1) * 10.0
     assert set(doc["verified"]) == set(doc["p"])
-    # At constant speed the longitudinal forces do not vary (rounding noise, far below
-    # 1 mN): there is no damage to keep, so they have no share and do not break the
-    # promise, which the vertical loads keep.
+    # At constant speed the longitudinal forces do not vary (exactly, since load model
+    # version 3): they have zero damage on these tracks, so the damage table leaves them
+    # out (replay.equivalent.segment_damage) and the vertical loads keep the promise.
     assert doc["verification"]["kept"] and not doc["repair"]["rounds"]
-    for load in ("fx_front_n", "fx_rear_n"):
-        assert doc["verified"][load]["share"] is None and doc["verified"][load]["kept"]
+    assert not {"fx_front_n", "fx_rear_n"} & set(doc["verified"])
     for load in ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n"):
         assert doc["verified"][load]["share"] >= 0.85
 
