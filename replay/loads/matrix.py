@@ -42,6 +42,15 @@ a Dask client) and are cached on disk by a hash of the model
 :data:`replay.loads.model.MODEL_VERSION`: cells of an older model are never
 served), the matrix settings, the cell and the seed.
 
+Three kinds share this machinery (``kind`` of :func:`build_matrix_set`):
+``"vertical"`` (the cells above), ``"lateral"`` (the thesis' standard curve
+per curvature x speed cell, :mod:`replay.loads.lateral`) and
+``"longitudinal"`` (a standard braking or acceleration per acceleration x
+speed cell, :mod:`replay.loads.longitudinal`): the same statistics over
+road seeds, the same cache, executors and service rule. Their cells hold
+the damage of one of the manoeuvre's seconds as the onboard unit counts
+them (``MatrixSet.counted_s``).
+
 Imports numpy, :mod:`onboard` and :mod:`replay`.
 """
 
@@ -58,16 +67,19 @@ from typing import Any
 
 import numpy as np
 
-from onboard.damage_matrix import DamageMatrix
+from onboard.damage_matrix import KINDS, DamageMatrix
 from onboard.durability import damage
 from onboard.histograms import ROAD_CLASSES, SPEED_BINS_MPS
+from onboard.iso8608 import class_index as iso_class_index
 from onboard.iso8608 import gd_n0_m3
+from replay.loads import kinds as kind_specs
 from replay.loads.model import G_MPS2, LoadModel, LoadModelError, simulate_loads
 from replay.loads.special_events import special_event_maxima
 from replay.road import fft_road_m
 
 __all__ = [
     "CATEGORIES",
+    "KINDS",
     "LOADS",
     "REFERENCE_CELL",
     "CellResult",
@@ -76,6 +88,7 @@ __all__ = [
     "build_matrices",
     "build_matrix_set",
     "cell_key",
+    "loads_of",
     "simulate_cell",
     "static_loads",
 ]
@@ -103,6 +116,9 @@ class MatrixSettings:
     service_limits_n: Mapping[str, float] = field(default_factory=dict)
     misuse_limits_n: Mapping[str, float] = field(default_factory=dict)
     special_damage_ratio: float | None = None
+    #: ISO 8608 class of the road under the lateral and longitudinal manoeuvres
+    #: ("A".."H"), or None for a smooth road (no roughness at all).
+    road_class: str | None = "A"
 
     def __post_init__(self) -> None:
         if self.length_m <= 0 or self.seeds < 1 or self.window_s <= 0 or self.ds_m <= 0:
@@ -114,23 +130,42 @@ class MatrixSettings:
         if self.special_damage_ratio is not None and not self.special_damage_ratio > 0:
             raise LoadModelError("special_damage_ratio must be > 0 (a multiple of the damage "
                                  "of class B at 10 m/s)")
+        if self.road_class is not None:
+            try:
+                iso_class_index(self.road_class)
+            except Exception:
+                raise LoadModelError(f"road_class must be one of A..H or None (a smooth "
+                                     f"road), got {self.road_class!r}") from None
+        every = [name for kind in KINDS for name in loads_of(kind)]
         for name in ("service_limits_n", "misuse_limits_n"):
             limits = getattr(self, name)
-            unknown = set(limits) - set(LOADS)
+            unknown = set(limits) - set(every)
             if unknown:
                 raise LoadModelError(f"{name.removesuffix('_n').replace('_', ' ')} for "
                                      f"unknown loads {sorted(unknown)}; the model gives "
-                                     f"{list(LOADS)}")
+                                     f"{every}")
             if any(not (isinstance(x, int | float) and x > 0) for x in limits.values()):
                 raise LoadModelError(f"{name}: limits must be positive forces in N")
 
-    def key_fields(self) -> dict[str, Any]:
-        """What changes a cell's result (for the cache key)."""
+    def key_fields(self, kind: str = "vertical") -> dict[str, Any]:
+        """What changes a cell's result of ``kind`` (for the cache key)."""
         d = asdict(self)
         for name in ("seeds", "service_factor", "service_limits_n", "max_lift_off_share",
                      "misuse_limits_n", "special_damage_ratio"):
             d.pop(name)
+        if kind == "vertical":
+            d.pop("road_class")  # a vertical cell's class is the cell: keys as before
+        else:
+            for name in ("length_m", "window_s"):  # the manoeuvre sets them
+                d.pop(name)
         return d
+
+
+def loads_of(kind: str) -> tuple[str, ...]:
+    """The matrix loads of ``kind`` (``vertical``, ``lateral``, ``longitudinal``)."""
+    if kind == "vertical":
+        return LOADS
+    return tuple(kind_specs.spec(kind).loads)
 
 
 @dataclass(frozen=True)
@@ -183,15 +218,20 @@ def simulate_cell(model: LoadModel, class_index: int, speed_mps: float, seed: in
 
 
 def cell_key(model: LoadModel, settings: MatrixSettings, class_index: int, speed_mps: float,
-             seed: int) -> str:
-    """Cache key of one cell and seed (the model's key holds its version)."""
-    doc = {"model": model.key(), "settings": settings.key_fields(),
-           "cell": [class_index, speed_mps, seed], "version": 2}
+             seed: int, kind: str = "vertical") -> str:
+    """Cache key of one cell and seed of ``kind`` (the model's key holds its version)."""
+    doc: dict[str, Any] = {"model": model.key(), "settings": settings.key_fields(kind),
+                           "cell": [class_index, speed_mps, seed], "version": 2}
+    if kind != "vertical":
+        doc.update(kind=kind, version=kind_specs.spec(kind).version)
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:32]
 
 
-def _run_cell(args: tuple[LoadModel, int, float, int, MatrixSettings]) -> CellResult:
-    return simulate_cell(*args)
+def _run_cell(args: tuple[str, LoadModel, int, float, int, MatrixSettings]) -> CellResult:
+    kind, *rest = args
+    if kind == "vertical":
+        return simulate_cell(*rest)  # type: ignore[arg-type]
+    return kind_specs.spec(kind).simulate(*rest)
 
 
 def _cached(cache_dir: Path | None, key: str) -> CellResult | None:
@@ -217,11 +257,15 @@ def _store(cache_dir: Path | None, key: str, cell: CellResult) -> None:
 class MatrixSet:
     """Matrices, the category of every cell and the limits that decided them.
 
-    ``matrices[load][statistic]``; ``categories[load]`` an 8 x 12 array of
-    :data:`CATEGORIES` names; ``misuse_limits_n`` / ``service_limits_n`` the
-    limits applied (N; a service limit only where one was given);
-    ``special_damage`` the damage per second above which a cell is special
-    (N^beta; only where ``special_damage_ratio`` was given).
+    ``matrices[load][statistic]``; ``categories[load]`` a rows x 12 array of
+    :data:`CATEGORIES` names (``""`` where a lateral cell is outside ``J(i)``);
+    ``misuse_limits_n`` / ``service_limits_n`` the limits applied (N; a
+    service limit only where one was given); ``special_damage`` the damage per
+    second above which a cell is special (N^beta; only where
+    ``special_damage_ratio`` was given). ``counted_s``: for the lateral and
+    longitudinal kinds, the seconds the onboard unit counts for one manoeuvre
+    of each cell (the divisor of its damage; NaN outside the valid cells),
+    None for the vertical kind, whose cells are 1 s windows.
     """
 
     matrices: dict[str, dict[str, DamageMatrix]]
@@ -229,6 +273,8 @@ class MatrixSet:
     misuse_limits_n: dict[str, float]
     service_limits_n: dict[str, float]
     special_damage: dict[str, float]
+    kind: str = "vertical"
+    counted_s: np.ndarray | None = None
 
     def counts(self, load: str) -> dict[str, int]:
         """Cells per category for one load."""
@@ -239,36 +285,65 @@ class MatrixSet:
 def build_matrices(model: LoadModel, settings: MatrixSettings | None = None, *,
                    executor: Executor | None = None, cache_dir: str | Path | None = None,
                    progress: Callable[[float, str], None] | None = None,
-                   loads: Iterable[str] = LOADS, counts: dict[str, int] | None = None
-                   ) -> dict[str, dict[str, DamageMatrix]]:
-    """All vertical matrices: ``{load: {"median": m, "min": m, "max": m}}``.
+                   loads: Iterable[str] | None = None, counts: dict[str, int] | None = None,
+                   kind: str = "vertical") -> dict[str, dict[str, DamageMatrix]]:
+    """All matrices of ``kind``: ``{load: {"median": m, "min": m, "max": m}}``.
 
     ``executor`` runs the cells (``map`` is used); ``None`` runs them here.
     ``counts``, if given, receives ``cells`` (cell-seed runs in all),
     ``from_cache`` and ``simulated``.
     """
     return build_matrix_set(model, settings, executor=executor, cache_dir=cache_dir,
-                            progress=progress, loads=loads, counts=counts).matrices
+                            progress=progress, loads=loads, counts=counts, kind=kind).matrices
+
+
+def _cell_label(kind: str, row: int, speed_mps: float) -> str:
+    if kind == "vertical":
+        return f"{ROAD_CLASSES[row]} at {speed_mps:.0f} m/s"
+    return f"{kind_specs.spec(kind).row_label(row)} at {speed_mps:.0f} m/s"
+
+
+def _static_of(model: LoadModel, column: str) -> float:
+    """The static value of a load column (N); a tyre's lateral or longitudinal force
+    is measured against the wheel's static vertical load."""
+    static = static_loads(model)
+    return static.get(column, static[column.replace("fy_", "fz_").replace("fx_", "fz_")])
 
 
 def build_matrix_set(model: LoadModel, settings: MatrixSettings | None = None, *,
                      executor: Executor | None = None, cache_dir: str | Path | None = None,
                      progress: Callable[[float, str], None] | None = None,
-                     loads: Iterable[str] = LOADS, counts: dict[str, int] | None = None
-                     ) -> MatrixSet:
+                     loads: Iterable[str] | None = None, counts: dict[str, int] | None = None,
+                     kind: str = "vertical") -> MatrixSet:
     """:func:`build_matrices` with the category of every cell (:class:`MatrixSet`)."""
     cfg = settings or MatrixSettings()
-    wanted = tuple(loads)
-    unknown = set(wanted) - set(LOADS)
+    if kind not in KINDS:
+        raise LoadModelError(f"unknown kind {kind!r}; one of {', '.join(KINDS)}")
+    every = loads_of(kind)
+    wanted = tuple(every if loads is None else loads)
+    unknown = set(wanted) - set(every)
     if unknown:
-        raise LoadModelError(f"unknown loads {sorted(unknown)}; the model gives {list(LOADS)}")
+        raise LoadModelError(f"unknown loads {sorted(unknown)}; the model gives {list(every)} "
+                             f"for {kind} matrices")
+    if kind == "vertical":
+        n_rows, valid, columns = len(ROAD_CLASSES), np.ones((8, 12), bool), {
+            name: name for name in LOADS}
+        ref_row, ref_v = REFERENCE_CELL
+        counted = None
+    else:
+        spec = kind_specs.spec(kind)
+        n_rows, valid, columns = len(spec.rows), spec.valid, dict(spec.loads)
+        ref_row, ref_v = spec.reference_cell
+        counted = np.full(valid.shape, np.nan)
+        for i, j in zip(*np.nonzero(valid), strict=True):
+            counted[i, j] = spec.counted_seconds(model, int(i), float(SPEED_BINS_MPS[j]))
     cache = Path(cache_dir) if cache_dir is not None else None
-    jobs = [(ci, v, seed) for ci in range(len(ROAD_CLASSES)) for v in SPEED_BINS_MPS
-            for seed in range(cfg.seeds)]
+    jobs = [(ci, v, seed) for ci in range(n_rows) for vj, v in enumerate(SPEED_BINS_MPS)
+            if valid[ci, vj] for seed in range(cfg.seeds)]
     results: dict[tuple[int, float, int], CellResult] = {}
     todo = []
     for job in jobs:
-        hit = _cached(cache, cell_key(model, cfg, *job))
+        hit = _cached(cache, cell_key(model, cfg, *job, kind=kind))
         if hit is not None:
             results[job] = hit
         else:
@@ -279,41 +354,46 @@ def build_matrix_set(model: LoadModel, settings: MatrixSettings | None = None, *
     if progress:
         progress(done / len(jobs), f"{done} of {len(jobs)} cells from the cache")
     mapper = executor.map if executor is not None else map
-    for cell in mapper(_run_cell, [(model, ci, v, s, cfg) for ci, v, s in todo]):
+    for cell in mapper(_run_cell, [(kind, model, ci, v, s, cfg) for ci, v, s in todo]):
         job = (cell.class_index, cell.speed_mps, cell.seed)
         results[job] = cell
-        _store(cache, cell_key(model, cfg, *job), cell)
+        _store(cache, cell_key(model, cfg, *job, kind=kind), cell)
         done += 1
         if progress:
-            progress(done / len(jobs), f"cell {ROAD_CLASSES[cell.class_index]} at "
-                                       f"{cell.speed_mps:.0f} m/s, seed {cell.seed}")
-    static = static_loads(model)
-    events = special_event_maxima(model) if set(wanted) - set(cfg.misuse_limits_n) else {}
-    misuse = {name: float(cfg.misuse_limits_n.get(name, events.get(name, np.inf)))
+            progress(done / len(jobs), f"cell {_cell_label(kind, cell.class_index, cell.speed_mps)}"
+                                       f", seed {cell.seed}")
+    needs_events = [n for n in wanted if n not in cfg.misuse_limits_n
+                    and columns[n] in ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n")]
+    events = special_event_maxima(model) if needs_events else {}
+    misuse = {name: float(cfg.misuse_limits_n.get(name, events.get(columns[name], np.inf)))
               for name in wanted}
     service: dict[str, float] = {}
     for name in wanted:
         if name in cfg.service_limits_n:
             service[name] = float(cfg.service_limits_n[name])
         elif cfg.service_factor is not None:
-            service[name] = cfg.service_factor * static[name]
-    shape = (len(ROAD_CLASSES), len(SPEED_BINS_MPS))
-    ref_ci, ref_v = REFERENCE_CELL
+            service[name] = cfg.service_factor * _static_of(model, columns[name])
+    shape = (n_rows, len(SPEED_BINS_MPS))
     special: dict[str, float] = {}
     out: dict[str, dict[str, DamageMatrix]] = {}
     categories: dict[str, np.ndarray] = {}
+    per_unit = np.ones(shape) if counted is None else counted
     for load in wanted:
         if cfg.special_damage_ratio is not None:
-            ref = np.concatenate([results[(ref_ci, ref_v, s)].damage_per_window[load]
-                                  for s in range(cfg.seeds)])
+            vj_ref = SPEED_BINS_MPS.index(ref_v)
+            ref = np.concatenate([results[(ref_row, ref_v, s)].damage_per_window[load]
+                                  for s in range(cfg.seeds)]) / per_unit[ref_row, vj_ref]
             special[load] = cfg.special_damage_ratio * float(np.median(ref))
         stats = {k: np.full(shape, np.nan) for k in ("median", "min", "max")}
-        cat = np.full(shape, "service", dtype=object)
+        cat = np.full(shape, "", dtype=object)
+        cat[valid] = "service"
         for ci in range(shape[0]):
             for vj, v in enumerate(SPEED_BINS_MPS):
+                if not valid[ci, vj]:
+                    continue
                 cells = [results[(ci, v, s)] for s in range(cfg.seeds)]
                 peak = max(c.max_load_n[load] for c in cells)
-                d = np.concatenate([c.damage_per_window[load] for c in cells])
+                d = np.concatenate([c.damage_per_window[load] for c in cells]) / per_unit[ci, vj]
                 median = float(np.median(d)) if d.size else np.nan
                 if peak > misuse[load]:
                     cat[ci, vj] = "misuse"
@@ -326,15 +406,22 @@ def build_matrix_set(model: LoadModel, settings: MatrixSettings | None = None, *
                 stats["min"][ci, vj] = d.min()
                 stats["max"][ci, vj] = d.max()
         categories[load] = cat
-        rule = f"misuse above {misuse[load]:.0f} N"
+        rule = f"misuse above {misuse[load]:.0f} N" if np.isfinite(misuse[load]) else (
+            "no misuse limit")
         if load in service:
             rule += f", special above {service[load]:.0f} N"
         if load in special:
-            rule += f" or {cfg.special_damage_ratio:g} x the damage of B at 10 m/s"
+            rule += f" or {cfg.special_damage_ratio:g} x the damage of the reference cell"
+        if kind == "vertical":
+            how = (f"{cfg.length_m:.0f} m per cell, {cfg.seeds} seeds, {cfg.window_s:g} s "
+                   "windows")
+        else:
+            how = (f"{kind_specs.spec(kind).manoeuvre}, road {cfg.road_class or 'smooth'}, "
+                   f"{cfg.seeds} seeds, per second the onboard unit counts")
         source = (f"motoprofile built-in model v{model.key()['version']} ({model.vehicle.name}; "
-                  f"{cfg.length_m:.0f} m per cell, {cfg.seeds} seeds, {cfg.window_s:g} s "
-                  f"windows, beta {cfg.beta:g}; {rule}); damage in N^beta")
-        out[load] = {k: DamageMatrix.from_array(load, "vertical", a, statistic=k, source=source)
+                  f"{how}, beta {cfg.beta:g}; {rule}); damage in N^beta")
+        out[load] = {k: DamageMatrix.from_array(load, kind, a, statistic=k, source=source)
                      for k, a in stats.items()}
     return MatrixSet(matrices=out, categories=categories, misuse_limits_n=misuse,
-                     service_limits_n=service, special_damage=special)
+                     service_limits_n=service, special_damage=special, kind=kind,
+                     counted_s=counted)

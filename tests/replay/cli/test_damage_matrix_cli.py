@@ -136,3 +136,29 @@ def test_check_matrix_reads_what_each_file_says_it_holds(tmp_path: Path) -> None
     (out / "fz_front_n.copy.json").write_text(json.dumps(doc))
     with pytest.raises(ReplayError, match="both hold the median matrix of fz_front_n"):
         _read_matrices(out)
+
+
+def test_lateral_and_longitudinal_kinds(tmp_path: Path, capsys) -> None:
+    # Issue 20: --kind lateral fills exactly the 78 cells J(i) of thesis Table 5.2,
+    # --kind longitudinal the 11 x 12 acceleration x speed cells; the kinds' load names
+    # differ so they can share one folder.
+    out = tmp_path / "m"
+    base = ["replay", "damage-matrix", "-o", str(out), "--seeds", "1", "--executor", "serial",
+            "--no-cache"]
+    assert main([*base, "--kind", "lateral", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["kind"] == "lateral" and len(doc["rows"]) == 12
+    assert set(doc["loads"]) == {"fy_front_n", "fy_rear_n", "fz_front_n_lateral",
+                                 "fz_rear_n_lateral", "fs_front_n_lateral", "fs_rear_n_lateral"}
+    fy = read_damage_matrix(out / "fy_front_n.json")
+    assert fy.kind == "lateral" and int(fy.service_mask().sum()) == 78
+    assert doc["loads"]["fy_front_n"]["null_cells"] == 0  # the 66 outside J(i) are no nulls
+    assert sum(x is not None for row in doc["counted_s"] for x in row) == 78
+    assert main([*base, "--kind", "longitudinal", "--quiet"]) == 0
+    assert "6 loads x 132 longitudinal cells" in capsys.readouterr().out
+    assert read_damage_matrix(out / "fx_rear_n.json").kind == "longitudinal"
+    assert (out / "matrices-lateral.png").exists() and (out / "matrices-longitudinal.png").exists()
+    assert main([*base, "--kind", "lateral", "--service-limit", "fz_front_n=5000"]) == 2
+    err = capsys.readouterr().err
+    assert "fz_front_n, which the lateral matrices do not have" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
