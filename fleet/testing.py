@@ -47,7 +47,8 @@ _VEHICLE = VehicleModelRef(name="test-bike", fingerprint=vehicle_fingerprint({"b
 
 
 def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int | None = None,
-             curve_every_s: int = 90, gps: bool = False) -> ClassifiedLog:
+             curve_every_s: int = 90, gps: bool = False,
+             longitudinal: bool = True) -> ClassifiedLog:
     """A reproducible classified log of ``n_seconds`` seconds for ``vehicle_id``.
 
     ``index`` numbers the vehicle's logs: it sets the start time
@@ -55,7 +56,10 @@ def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int 
     the default ``seed``. Speeds (m/s) wander between standstill and 45 m/s,
     classes mostly A..D; a curve of 6..20 s starts every ``curve_every_s``
     seconds. ``gps=True`` adds a small GPS object (the fleet drops it unless
-    told to keep GPS).
+    told to keep GPS). Each riding second carries its acceleration (the change of
+    speed to the next second, m/s^2) and the log its longitudinal histogram;
+    ``longitudinal=False`` makes a log as motoprofile wrote them before it
+    measured longitudinal acceleration (neither).
     """
     rng = np.random.default_rng(seed if seed is not None else
                                 abs(hash((vehicle_id, index))) % (2**32))
@@ -76,6 +80,7 @@ def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int 
             mean_curvature_1pm=c_1pm, max_curvature_1pm=c_1pm * 1.2,
             direction="left" if rng.random() < 0.5 else "right",
             mean_speed_mps=v, max_lean_rad=float(math.atan(v * v * c_1pm * 1.2 / 9.80665))))
+    accel = np.round(np.diff(speed, append=speed[-1:]), 3)
     records = []
     for k in range(n_seconds):
         v = float(speed[k])
@@ -84,14 +89,16 @@ def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int 
             t_s=float(k), distance_m=v, speed_mps=v,
             road_class=ROAD_CLASSES[int(klass[k])] if moving else None,
             reason=None if moving else "standstill",
-            curvature_1pm=float(curv[k]) if moving and not math.isnan(curv[k]) else None))
+            curvature_1pm=float(curv[k]) if moving and not math.isnan(curv[k]) else None,
+            accel_lon_mps2=float(accel[k]) if moving and longitudinal else None))
     start_time = T0 + timedelta(hours=index)
     return ClassifiedLog(
         log_id=make_log_id(vehicle_id, start_time, f"fleet.testing:{index}"),
         vehicle_id=vehicle_id, start_time=start_time, duration_s=float(n_seconds),
         distance_m=float(speed.sum()), vehicle_model=_VEHICLE,
         classifier={"window_s": 4.0}, seconds=tuple(records), curves=tuple(curves),
-        histograms=histograms_from_records(records), rejected_frames={"crc": 1},
+        histograms=histograms_from_records(records, longitudinal=longitudinal),
+        rejected_frames={"crc": 1},
         gps={"lat_deg": [48.1, 48.2], "lon_deg": [11.5, 11.6]} if gps else None)
 
 

@@ -61,11 +61,14 @@ def list_all(_: ReaderDep, db: DatabaseDep,
 @router.get("/customers/{vehicle_id}", response_model=CustomerDetailPublic,
             summary="A customer's totals and summed histograms", responses=errors(403, 404))
 def detail(vehicle_id: VehiclePath, _: ReaderDep, db: DatabaseDep) -> CustomerDetailPublic:
-    summary, hist = customer_detail(db, vehicle_id)
+    summary, hist, unmeasured = customer_detail(db, vehicle_id)
+    lon = hist.longitudinal
     return CustomerDetailPublic(
         **_public(summary).model_dump(),
         histograms={"vertical": HistogramPublic(**hist.vertical.to_json()),
-                    "lateral": HistogramPublic(**hist.lateral.to_json())})
+                    "lateral": HistogramPublic(**hist.lateral.to_json()),
+                    **({"longitudinal": HistogramPublic(**lon.to_json())} if lon else {})},
+        unmeasured_longitudinal_s=unmeasured)
 
 
 @router.get("/customers/{vehicle_id}/profile", response_model=ProfilePublic,

@@ -163,7 +163,11 @@ CLASSIFIED_LOG_SCHEMA: dict[str, Any] = {
         "curves": {"type": "array", "items": _CURVE},
         "histograms": {"type": "object", "required": ["vertical", "lateral"],
                        "additionalProperties": False,
-                       "properties": {"vertical": _HIST, "lateral": _HIST}},
+                       "properties": {"vertical": _HIST, "lateral": _HIST,
+                                      "longitudinal": {
+                                          **_HIST, "description": "absent in logs written "
+                                          "before motoprofile measured longitudinal "
+                                          "acceleration (issue 20)"}}},
         "rejected_frames": _REASON_COUNTS,
         "unclassified_seconds": _REASON_COUNTS,
         "gps": {"type": "object"},
@@ -184,7 +188,7 @@ class DamageMatrixCreate(_In):
 
     schema_: Literal["motoprofile.damage-matrix/1"] = Field(alias="schema")
     load: str = Field(examples=["fz_front_n"])
-    kind: Literal["vertical", "lateral"]
+    kind: Literal["vertical", "lateral", "longitudinal"]
     rows: list[str] | list[float]
     speed_bins_mps: list[float]
     values: list[list[Annotated[float, Field(ge=0, le=MAX_MATRIX_VALUE)] | None]] = Field(
@@ -207,7 +211,7 @@ class DamageMatrixPublic(BaseModel):
     load: str
     statistic: Literal["median", "min", "max"] = Field(
         description="the series' statistic of the per-second damages (thesis Table 4.7)")
-    kind: Literal["vertical", "lateral"]
+    kind: Literal["vertical", "lateral", "longitudinal"]
     version: int = Field(description="counts within the series (load, statistic)")
     created_at: datetime
     matrix: dict[str, Any] = Field(description="the motoprofile.damage-matrix/1 document")
@@ -245,7 +249,11 @@ class CustomerListPublic(BaseModel):
 
 
 class CustomerDetailPublic(CustomerPublic):
-    histograms: dict[str, HistogramPublic]
+    histograms: dict[str, HistogramPublic] = Field(
+        description="vertical, lateral and longitudinal: seconds and distance per cell")
+    unmeasured_longitudinal_s: int = Field(
+        default=0, description="riding seconds of the customer's logs without a longitudinal "
+                               "histogram (written before motoprofile measured it)")
 
 
 class ProfilePublic(BaseModel):
@@ -268,7 +276,9 @@ class RankedPublic(BaseModel):
                     "such a score ranks above every finite one)")
     rank: int = Field(description="1 = the most damaging")
     uncovered_seconds: int = Field(
-        description="seconds in cells without a damage score (special/misuse region)")
+        description="seconds in cells without a damage score (special/misuse region; for a "
+                    "longitudinal matrix also the riding seconds of logs without a "
+                    "longitudinal histogram)")
     distance_m: float | None = Field(description="null if the stored total is not finite")
     problem: str | None = Field(
         default=None, description="present only when a value above is null: what is wrong")
@@ -282,7 +292,7 @@ class DesignRelevantPublic(BaseModel):
 
 class _RankingFields(BaseModel):
     load: str
-    kind: Literal["vertical", "lateral"]
+    kind: Literal["vertical", "lateral", "longitudinal"]
     matrix_version: int
     statistic: str
     percentile: float

@@ -75,10 +75,12 @@ def run(args: argparse.Namespace) -> int:
                     print(f"{c.vehicle_id:<28} {c.logs:>6} logs "
                           f"{c.duration_s / 3600:>9.1f} h {c.distance_m / 1000:>10.1f} km")
         elif args.customers_action == "show":
-            c, h = customer_detail(db, args.vehicle_id)
+            c, h, unmeasured = customer_detail(db, args.vehicle_id)
+            lon = {"longitudinal": h.longitudinal.to_json()} if h.longitudinal else {}
             print_json({**summary_json(c),
                         "histograms": {"vertical": h.vertical.to_json(),
-                                       "lateral": h.lateral.to_json()}})
+                                       "lateral": h.lateral.to_json(), **lon},
+                        "unmeasured_longitudinal_s": unmeasured})
         elif args.customers_action == "delete":
             return _delete(db, args)
         else:

@@ -78,6 +78,7 @@ class CustomerRow(Base):
     cells: Mapped[bytes] = mapped_column(LargeBinary, default=b"")
     vertical_above_top_speed_s: Mapped[int] = mapped_column(BigInteger, default=0)
     lateral_above_top_speed_s: Mapped[int] = mapped_column(BigInteger, default=0)
+    longitudinal_above_top_speed_s: Mapped[int] = mapped_column(BigInteger, default=0)
     updated_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
     change_seq: Mapped[int] = mapped_column(BigInteger, default=0, index=True)
 

@@ -22,7 +22,7 @@ _T: Table = CustomerRow.__table__  # type: ignore[assignment]
 EMPTY_AGGREGATE: dict[str, Any] = {
     "logs": 0, "records": 0, "duration_s": 0.0, "distance_m": 0.0, "cells": b"",
     "first_start_time": None, "last_start_time": None, "vertical_above_top_speed_s": 0,
-    "lateral_above_top_speed_s": 0}
+    "lateral_above_top_speed_s": 0, "longitudinal_above_top_speed_s": 0}
 """The aggregate columns of a customer without logs."""
 _NEW_CUSTOMER = {**EMPTY_AGGREGATE, "change_seq": 0}
 _CREATE = {"sqlite": sqlite.insert(_T).on_conflict_do_nothing(),

@@ -26,7 +26,7 @@ from fleet.services.ingest import decode_document
 from onboard.classified_log import LogHistograms, from_json_dict
 from onboard.customer_profile import profile_from_logs, to_json_dict
 from onboard.errors import SchemaError
-from onboard.histograms import LATERAL_ROWS_1PM, ROAD_CLASSES, HistogramTable
+from onboard.histograms import HistogramTable, rows_of
 
 __all__ = ["CustomerSummary", "StoredLog", "customer_detail", "customer_logs", "customer_profile",
            "list_customers"]
@@ -75,18 +75,24 @@ def _summary(row: CustomerRow) -> CustomerSummary:
 def histograms_of(row: CustomerRow) -> LogHistograms:
     """The customer's summed histograms from its stored cells."""
     n, d = cells.decode(row.cells)
-    nv = len(ROAD_CLASSES) * _N_SPEED
 
-    def table(kind: str, sl: slice, n_rows: int, above: int) -> HistogramTable:
+    def table(kind: str, above: int) -> HistogramTable:
+        n_rows = len(rows_of(kind))
+        sl = slice(cells.offset_of(kind), cells.offset_of(kind) + n_rows * _N_SPEED)
         return HistogramTable(kind, tuple(map(tuple, n[sl].reshape(n_rows, _N_SPEED).tolist())),
                               tuple(map(tuple, d[sl].reshape(n_rows, _N_SPEED).tolist())),
                               above)
 
     return LogHistograms(
-        vertical=table("vertical", slice(0, nv), len(ROAD_CLASSES),
-                       row.vertical_above_top_speed_s),
-        lateral=table("lateral", slice(nv, None), len(LATERAL_ROWS_1PM),
-                      row.lateral_above_top_speed_s))
+        vertical=table("vertical", row.vertical_above_top_speed_s),
+        lateral=table("lateral", row.lateral_above_top_speed_s),
+        longitudinal=table("longitudinal", row.longitudinal_above_top_speed_s))
+
+
+def unmeasured_longitudinal_s(row: CustomerRow) -> int:
+    """Riding seconds of the customer's logs that have no longitudinal histogram."""
+    n, _ = cells.decode(row.cells)
+    return int(n[cells.UNMEASURED_LONGITUDINAL_CELL])
 
 
 def list_customers(db: Database, limit: int = 100,
@@ -103,11 +109,12 @@ def _row(s: Any, vehicle_id: str) -> CustomerRow:
     return row
 
 
-def customer_detail(db: Database, vehicle_id: str) -> tuple[CustomerSummary, LogHistograms]:
-    """Totals and summed histograms of one customer."""
+def customer_detail(db: Database, vehicle_id: str
+                    ) -> tuple[CustomerSummary, LogHistograms, int]:
+    """Totals, summed histograms and unmeasured longitudinal seconds of one customer."""
     with db.session() as s:
         row = _row(s, vehicle_id)
-        return _summary(row), histograms_of(row)
+        return _summary(row), histograms_of(row), unmeasured_longitudinal_s(row)
 
 
 def customer_profile(db: Database, vehicle_id: str) -> dict[str, Any]:

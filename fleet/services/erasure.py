@@ -51,7 +51,7 @@ from fleet.db.engine import Database
 from fleet.errors import NotFound
 from fleet.repositories import customers as customer_repo
 from fleet.repositories import logs as log_repo
-from fleet.services.ingest import decode_document, log_cells
+from fleet.services.ingest import above_top_speed_s, decode_document, log_cells
 from onboard.classified_log import vehicle_id_problem
 
 __all__ = ["ERASED_PREFIX", "Erased", "aggregate_of", "delete_customer", "delete_log"]
@@ -86,7 +86,6 @@ def aggregate_of(logs: Sequence[Any]) -> dict[str, Any]:
         doc = decode_document(row.document)
         n_log, d_log = log_cells(doc)
         n, d = n + n_log, d + d_log
-        h = doc["histograms"]
         start = _utc(row.start_time)
         first, last = agg["first_start_time"], agg["last_start_time"]
         agg.update({
@@ -96,10 +95,7 @@ def aggregate_of(logs: Sequence[Any]) -> dict[str, Any]:
             "distance_m": agg["distance_m"] + row.distance_m,
             "first_start_time": start if first is None else min(first, start),
             "last_start_time": start if last is None else max(last, start),
-            "vertical_above_top_speed_s": agg["vertical_above_top_speed_s"]
-            + int(h["vertical"]["above_top_speed_s"]),
-            "lateral_above_top_speed_s": agg["lateral_above_top_speed_s"]
-            + int(h["lateral"]["above_top_speed_s"]),
+            **{key: agg[key] + x for key, x in above_top_speed_s(doc).items()},
         })
     agg["cells"] = cells.encode(n, d) if logs else b""
     return agg

@@ -46,10 +46,16 @@ from fleet.errors import InvalidDocument, LogConflict, PayloadTooLarge, TotalsOv
 from fleet.repositories import customers as customer_repo
 from fleet.repositories import logs as log_repo
 from fleet.services.auth import Principal
-from onboard.classified_log import loads_checked, validate_classified_log
+from onboard.classified_log import (
+    loads_checked,
+    unmeasured_longitudinal,
+    validate_classified_log,
+)
 from onboard.errors import SchemaError
+from onboard.histograms import HISTOGRAM_KINDS
 
-__all__ = ["IngestResult", "decode_document", "inflate_gzip", "ingest_log", "log_cells",
+__all__ = ["IngestResult", "above_top_speed_s", "decode_document", "inflate_gzip", "ingest_log",
+           "log_cells",
            "parse_json_body"]
 
 _RETRIES = 3
@@ -129,11 +135,28 @@ def log_cells(doc: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """A classified log's histograms as dense per-cell seconds and distances (m), in the
     index space of :mod:`fleet.cells`."""
     h = doc["histograms"]
-    n = np.concatenate([np.asarray(h[k]["counts"], dtype=np.int64).ravel()
-                        for k in ("vertical", "lateral")])
-    d = np.concatenate([np.asarray(h[k]["distance_m"], dtype=np.float64).ravel()
-                        for k in ("vertical", "lateral")])
+    n = np.zeros(cells.N_CELLS, dtype=np.int64)
+    d = np.zeros(cells.N_CELLS, dtype=np.float64)
+    for kind in HISTOGRAM_KINDS:
+        if kind in h:  # the longitudinal one is missing in logs of an earlier motoprofile
+            counts = np.asarray(h[kind]["counts"], dtype=np.int64).ravel()
+            at = cells.offset_of(kind)
+            n[at:at + counts.size] = counts
+            d[at:at + counts.size] = np.asarray(h[kind]["distance_m"], dtype=np.float64).ravel()
+    if "longitudinal" not in h:
+        seconds, metres = unmeasured_longitudinal((r["speed_mps"] for r in doc["seconds"]),
+                                                  (r["distance_m"] for r in doc["seconds"]))
+        n[cells.UNMEASURED_LONGITUDINAL_CELL] = seconds
+        d[cells.UNMEASURED_LONGITUDINAL_CELL] = metres
     return n, d
+
+
+def above_top_speed_s(doc: dict[str, Any]) -> dict[str, int]:
+    """The aggregate's ``<kind>_above_top_speed_s`` of one log (0 for a histogram it
+    lacks)."""
+    h = doc["histograms"]
+    return {f"{kind}_above_top_speed_s": int(h[kind]["above_top_speed_s"]) if kind in h else 0
+            for kind in HISTOGRAM_KINDS}
 
 
 def _same(stored: Any, new: dict[str, Any], store_gps: bool) -> bool:
@@ -170,7 +193,7 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
     else:
         stored = zlib.compress(body, _ZLIB_LEVEL)
     n_new, d_new = log_cells(doc)
-    h = doc["histograms"]
+    above = above_top_speed_s(doc)
     start = datetime.fromisoformat(doc["start_time"].replace("Z", "+00:00")).astimezone(UTC)
     for attempt in range(_RETRIES):
         try:
@@ -208,10 +231,7 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
                     "first_start_time": start if first is None else min(_utc(first), start),
                     "last_start_time": start if last is None else max(_utc(last), start),
                     "cells": cells.encode(n_sum, d_old + d_new),
-                    "vertical_above_top_speed_s": customer.vertical_above_top_speed_s
-                    + int(h["vertical"]["above_top_speed_s"]),
-                    "lateral_above_top_speed_s": customer.lateral_above_top_speed_s
-                    + int(h["lateral"]["above_top_speed_s"]),
+                    **{key: getattr(customer, key) + x for key, x in above.items()},
                     "updated_at": now,
                     # last: holds the counter's lock only for the commit
                     "change_seq": customer_repo.next_change_seq(s),

@@ -7,7 +7,11 @@ otherwise, :mod:`fleet.services.matrices`) has a value; every ranking says
 which statistic and version it used. Seconds a customer spent in null cells
 (special and misuse loads, Fig. 4.10, or above 1 g laterally) have no
 damage score: they are reported as ``uncovered_seconds``, not counted as
-zero damage silently. With ``per_1000_km`` the score is divided by the
+zero damage silently. A longitudinal matrix (braking and acceleration x
+speed) scores the longitudinal histogram the same way; the riding seconds of
+a customer's logs that have no longitudinal histogram (written before
+motoprofile measured it) are uncovered seconds of every longitudinal
+ranking. With ``per_1000_km`` the score is divided by the
 customer's distance in thousands of km (0 for a customer without distance).
 
 Ranks: 1 is the most damaging; equal scores rank by vehicle_id. A score
@@ -117,10 +121,12 @@ def nearest_rank(percentile: float, n: int) -> int:
 def _weights(matrix: DamageMatrix) -> np.ndarray:
     """(N_CELLS, 2): damage score per second and 1 for a null cell, in cell index space."""
     d = matrix.values_array().ravel()
-    offset = 0 if matrix.kind == "vertical" else cells.VERTICAL_CELLS
+    offset = cells.offset_of(matrix.kind)
     w = np.zeros((cells.N_CELLS, 2))
     w[offset:offset + d.size, 0] = np.nan_to_num(d, nan=0.0)
     w[offset:offset + d.size, 1] = np.isnan(d)
+    if matrix.kind == "longitudinal":  # riding of logs without the histogram: unmeasured
+        w[cells.UNMEASURED_LONGITUDINAL_CELL, 1] = 1.0
     return w
 
 
@@ -138,7 +144,8 @@ def score_cells(blobs: Sequence[bytes],
                 matrices: Sequence[DamageMatrix]) -> tuple[np.ndarray, np.ndarray]:
     """Damage scores and uncovered seconds, each (customers, matrices), from stored cells.
 
-    One sparse product for all matrices: customers x 240 cells times 240 x 2M weights.
+    One sparse product for all matrices: customers x N_CELLS cells times N_CELLS x 2M
+    weights.
     """
     if not matrices:
         return np.zeros((len(blobs), 0)), np.zeros((len(blobs), 0))

@@ -23,7 +23,7 @@ def test_round_trip_keeps_only_non_empty_cells() -> None:
 
 
 def test_bad_input_is_refused() -> None:
-    with pytest.raises(ValueError, match="240"):
+    with pytest.raises(ValueError, match="373"):
         cells.encode(np.zeros(10), np.zeros(10))
     with pytest.raises(ValueError, match="2\\*\\*32"):
         cells.encode(np.full(cells.N_CELLS, -1), np.zeros(cells.N_CELLS))

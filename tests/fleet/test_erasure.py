@@ -201,10 +201,10 @@ def _fold(logs: Sequence[ClassifiedLog]) -> dict[str, Any]:
     d = np.zeros(cells.N_CELLS)
     duration = distance = 0.0
     for g in logs:
-        n = n + np.concatenate([g.histograms.vertical.counts_array().ravel(),
-                                g.histograms.lateral.counts_array().ravel()])
-        d = d + np.concatenate([np.asarray(g.histograms.vertical.distance_m).ravel(),
-                                np.asarray(g.histograms.lateral.distance_m).ravel()])
+        h = (g.histograms.vertical, g.histograms.lateral, g.histograms.longitudinal)
+        assert h[2] is not None  # fleet.testing's logs are of this version
+        n = n + np.concatenate([*(t.counts_array().ravel() for t in h), [0]])
+        d = d + np.concatenate([*(np.asarray(t.distance_m).ravel() for t in h), [0.0]])
         duration += g.duration_s
         distance += g.distance_m
     return {"logs": len(logs), "records": sum(len(g.seconds) for g in logs),
@@ -215,7 +215,9 @@ def _fold(logs: Sequence[ClassifiedLog]) -> dict[str, Any]:
             "vertical_above_top_speed_s": sum(g.histograms.vertical.above_top_speed_s
                                               for g in logs),
             "lateral_above_top_speed_s": sum(g.histograms.lateral.above_top_speed_s
-                                             for g in logs)}
+                                             for g in logs),
+            "longitudinal_above_top_speed_s": sum(g.histograms.longitudinal.above_top_speed_s
+                                                  for g in logs)}
 
 
 @pytest.mark.slow

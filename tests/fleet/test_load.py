@@ -102,7 +102,8 @@ def check_store(db: Database, logs: list[ClassifiedLog], posted: set[int]) -> No
             assert row.records == sum(len(g.seconds) for g in own)
             n, _ = cells.decode(row.cells)
             want = sum(np.concatenate([g.histograms.vertical.counts_array().ravel(),
-                                       g.histograms.lateral.counts_array().ravel()])
+                                       g.histograms.lateral.counts_array().ravel(),
+                                       g.histograms.longitudinal.counts_array().ravel(), [0]])
                        for g in own)
             assert np.array_equal(n, want)
             stored = {decode_document(d)["log_id"] for d in

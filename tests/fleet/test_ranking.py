@@ -163,13 +163,20 @@ def test_sparse_scores_equal_the_dense_product() -> None:
                      rng.integers(1, 1000, (50, cells.N_CELLS)), 0)
     dense[7] = 0  # a customer without cells
     blobs = [cells.encode(n, n * 1.0) for n in dense]
-    ms = (table_4_6(), DamageMatrix.from_array("fy", "lateral", lateral_values()))
+    lon = rng.random((11, 12))
+    lon[0, 0] = np.nan  # a null cell
+    ms = (table_4_6(), DamageMatrix.from_array("fy", "lateral", lateral_values()),
+          DamageMatrix.from_array("fx", "longitudinal", lon))
     score, unc = score_cells(blobs, ms)
+    cut = {"vertical": slice(0, 96), "lateral": slice(96, 240),
+           "longitudinal": slice(240, 372)}
     for j, m in enumerate(ms):
-        part = dense[:, :96] if m.kind == "vertical" else dense[:, 96:]
-        want = damage_scores(part.reshape(50, -1, 12), m)
+        want = damage_scores(dense[:, cut[m.kind]].reshape(50, -1, 12), m)
         np.testing.assert_allclose(score[:, j], want.damage_score, rtol=1e-12)
-        assert np.array_equal(unc[:, j], want.uncovered_s)
+        # cell 372, the riding seconds of logs without a longitudinal histogram, is
+        # uncovered in a longitudinal ranking and in no other
+        extra = dense[:, 372] if m.kind == "longitudinal" else 0
+        assert np.array_equal(unc[:, j], want.uncovered_s + extra)
 
 
 def test_log_from_counts_gives_the_counts() -> None:
