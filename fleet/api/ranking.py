@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from fleet.api._responses import errors, finite_or_none
 from fleet.api.deps import DatabaseDep, ReaderDep
 from fleet.api.schemas import RankingPublic
-from fleet.services.ranking import Ranked, Ranking, rank_customers
+from fleet.services.ranking import Ranked, Ranking, loads_of_kind, rank_customers
 
 __all__ = ["ranking_json", "router"]
 
@@ -21,7 +21,8 @@ router = APIRouter(prefix="/v1", tags=["ranking"])
 DESCRIPTION = """\
 For each `load` (repeat the parameter for several), the total damage score of
 every customer, d_tot(k) = sum_ij n_ij(k) d_ij (thesis Eq. 4.2 for vertical,
-Eq. 5.6 for lateral matrices), with the newest matrix of the load's `statistic`
+Eq. 5.6 for lateral matrices, the same product with a longitudinal one), with
+the newest matrix of the load's `statistic`
 series (`median` by default; `min` and `max` are the other statistics of the
 per-second damages in a cell, thesis Table 4.7). Every ranking says which
 `statistic` and `matrix_version` it used. Seconds in
@@ -35,8 +36,13 @@ n = ceil(P/100 * N); its rank is N - n + 1. `per_1000_km=true` divides each
 score by the customer's distance in units of 1,000 km. `limit` shortens the
 `customers` list (the percentile is always taken over all customers).
 
-The top-level fields are those of the first load (DESIGN.md shape);
-`rankings` has one entry per requested load, in the order asked.
+`kind` (vertical, lateral or longitudinal) adds every load with a stored
+matrix of that kind, e.g. `?kind=lateral` ranks by fy_front_n, fy_rear_n and
+the vertical loads in the curve. The top-level fields are those of the first
+load (DESIGN.md shape); `rankings` has one entry per requested load, in the
+order asked. A longitudinal ranking also counts, as uncovered seconds, the
+riding of logs written before motoprofile measured longitudinal
+acceleration.
 
 A score or distance that is not a finite number (possible only with data an
 earlier version stored without bounds) is `null` for that customer, with a
@@ -80,16 +86,26 @@ def ranking_json(r: Ranking) -> dict[str, Any]:
             description=DESCRIPTION, responses=errors(403, 404, 422))
 async def ranking(
     _: ReaderDep, db: DatabaseDep,
-    load: Annotated[list[str], Query(min_length=1, max_length=32,
-                                     description="load name(s); repeat for several")],
+    load: Annotated[list[str] | None, Query(max_length=32,
+                                            description="load name(s); repeat for several")
+                    ] = None,
+    kind: Annotated[Literal["vertical", "lateral", "longitudinal"] | None,
+                    Query(description="rank every load with a stored matrix of this kind "
+                                      "(after the loads named by `load`)")] = None,
     percentile: Annotated[float, Query(gt=0, le=100)] = 95.0,
     statistic: Annotated[Literal["median", "min", "max"],
                          Query(description="which matrix series of each load ranks")] = "median",
     per_1000_km: bool = False,
     limit: Annotated[int | None, Query(ge=1, le=10**9)] = None,
 ) -> JSONResponse:
-    results = await run_in_threadpool(rank_customers, db, load, percentile,
-                                      statistic=statistic, per_1000_km=per_1000_km,
-                                      limit=limit)
+    results = await run_in_threadpool(_rank, db, load or [], kind, percentile, statistic,
+                                      per_1000_km, limit)
     docs = [ranking_json(r) for r in results]
     return JSONResponse({**docs[0], "rankings": docs})
+
+
+def _rank(db: Any, load: list[str], kind: str | None, percentile: float, statistic: str,
+          per_1000_km: bool, limit: int | None) -> list[Ranking]:
+    loads = [*load, *(loads_of_kind(db, kind, statistic) if kind else [])]
+    return rank_customers(db, list(dict.fromkeys(loads)), percentile, statistic=statistic,
+                          per_1000_km=per_1000_km, limit=limit)

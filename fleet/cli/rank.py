@@ -8,17 +8,22 @@ from fleet.cli._common import add_database_argument
 
 DESCRIPTION = """\
 Rank customers by total damage score d_tot(k) = sum n_ij(k) d_ij (thesis
-Eq. 4.2 vertical, Eq. 5.6 lateral) with the newest matrix of each load's
+Eq. 4.2 vertical, Eq. 5.6 lateral, the same product for longitudinal
+matrices) with the newest matrix of each load's
 --statistic series (median unless told otherwise; 'fleet matrices list'
 shows the series). The design-relevant customer at --percentile is found by
 the nearest-rank rule: ascending ordinal ceil(P/100 N). Seconds in null
 cells (special and misuse load) are shown as uncovered, never as zero
-damage. Every ranking names the statistic and matrix version it used.
+damage (for longitudinal matrices also the riding of logs written before
+motoprofile measured longitudinal acceleration). Every ranking names the
+statistic and matrix version it used. --kind ranks every load with a stored
+matrix of that kind.
 """
 
 EPILOG = """\
 examples:
   motoprofile fleet rank --load fz_front_n --percentile 95
+  motoprofile fleet rank --kind lateral --top 5
   motoprofile fleet rank --load fz_front_n --load fz_rear_n --statistic max --json
 """
 
@@ -27,8 +32,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("rank", help="rank customers by total damage score per load",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--load", action="append", required=True, metavar="LOAD",
+    p.add_argument("--load", action="append", default=[], metavar="LOAD",
                    help="load name (repeat for several)")
+    p.add_argument("--kind", choices=("vertical", "lateral", "longitudinal"),
+                   help="also rank every load with a stored matrix of this kind")
     p.add_argument("--percentile", type=float, default=95.0,
                    help="percentile of the design-relevant customer (default: %(default)s)")
     p.add_argument("--statistic", choices=("median", "min", "max"), default="median",
@@ -44,13 +51,19 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from fleet.api.ranking import ranking_json
     from fleet.cli._common import open_database
-    from fleet.services.ranking import rank_customers
+    from fleet.errors import InvalidDocument
+    from fleet.services.ranking import loads_of_kind, rank_customers
     from onboard.cli._common import print_json
 
+    if not args.load and not args.kind:
+        raise InvalidDocument("name a load (--load fz_front_n) or a kind (--kind lateral)")
     db = open_database(args)
     try:
-        results = rank_customers(db, args.load, args.percentile, statistic=args.statistic,
-                                 per_1000_km=args.per_1000_km, limit=args.top)
+        loads = [*args.load, *(loads_of_kind(db, args.kind, args.statistic) if args.kind
+                               else [])]
+        results = rank_customers(db, list(dict.fromkeys(loads)), args.percentile,
+                                 statistic=args.statistic, per_1000_km=args.per_1000_km,
+                                 limit=args.top)
     finally:
         db.dispose()
     if args.json:

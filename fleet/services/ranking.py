@@ -57,13 +57,14 @@ from fleet.db.engine import Database
 from fleet.errors import InvalidDocument
 from fleet.repositories import customers as repo
 from fleet.services.matrices import DEFAULT_STATISTIC, StoredMatrix, get_matrix, list_matrices
-from onboard.damage_matrix import DamageMatrix
+from onboard.damage_matrix import KINDS, DamageMatrix
 
 __all__ = [
     "DesignRelevant",
     "Ranked",
     "Ranking",
     "ScoreCache",
+    "loads_of_kind",
     "nearest_rank",
     "rank_customers",
     "score_cells",
@@ -279,6 +280,20 @@ def warm_cache(db: Database) -> int:
         if stored:
             cache.refresh(db, stored)
         return len(cache.vehicle_id)
+
+
+def loads_of_kind(db: Database, kind: str, statistic: str = DEFAULT_STATISTIC) -> list[str]:
+    """Every load that has a stored matrix of ``kind`` (vertical, lateral, longitudinal)
+    in the ``statistic`` series, by name; :class:`InvalidDocument` if there is none."""
+    if kind not in KINDS:
+        raise InvalidDocument(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
+    loads = [m.matrix.load for m in list_matrices(db, statistic) if m.matrix.kind == kind]
+    if not loads:
+        raise InvalidDocument(
+            f"no {kind} damage matrix of the {statistic} series is stored: build and import "
+            f"them with 'motoprofile replay damage-matrix --kind {kind} -o M' and "
+            "'motoprofile fleet matrices import M/*.json'")
+    return loads
 
 
 def rank_customers(db: Database, loads: Sequence[str], percentile: float = 95.0, *,

@@ -111,3 +111,29 @@ def test_0003_puts_old_logs_riding_seconds_where_ingest_does(empty_database,  # 
     n0, d0 = cells.decode(after_ingest["bike-1"]["cells"])
     u = cells.UNMEASURED_LONGITUDINAL_CELL
     assert n[u] == n0[u] and d[u] == d0[u] and n[:240].tolist() == n0[:240].tolist()
+
+
+def test_rank_by_kind_in_the_api_and_the_cli(client, tokens, database, capsys) -> None:
+    from motoprofile.cli import main
+
+    for log in _logs():
+        assert post(client, log, tokens.admin).status_code == 201
+    fx_rear = DamageMatrix.from_array("fx_rear_n", "longitudinal", np.ones((11, 12)),
+                                      source="test")
+    for m in (FX, fx_rear):
+        put_matrix(database, m.load, matrix_json(m))
+    r = client.get("/v1/ranking", params={"kind": "longitudinal"}, headers=tokens.analyst)
+    assert r.status_code == 200, r.text
+    doc = r.json()
+    assert [x["load"] for x in doc["rankings"]] == ["fx_front_n", "fx_rear_n"]
+    assert {x["kind"] for x in doc["rankings"]} == {"longitudinal"}
+    r = client.get("/v1/ranking", params={"kind": "lateral"}, headers=tokens.analyst)
+    assert r.status_code == 422 and "no lateral damage matrix" in r.text
+    assert client.get("/v1/ranking", headers=tokens.analyst).status_code == 422
+    url = str(database.engine.url.render_as_string(hide_password=False))
+    capsys.readouterr()
+    assert main(["fleet", "rank", "--kind", "longitudinal", "--database", url]) == 0
+    out = capsys.readouterr().out
+    assert "fx_front_n (longitudinal, matrix v1, median)" in out and "fx_rear_n (" in out
+    assert main(["fleet", "rank", "--database", url]) == 2
+    assert "name a load (--load fz_front_n) or a kind" in capsys.readouterr().err
