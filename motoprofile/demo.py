@@ -1,14 +1,18 @@
 """``motoprofile demo``: the whole mission on embedded defaults, no hardware, no server to install.
 
 1. starts the fleet service on SQLite in a temporary data directory and creates tokens;
-2. builds damage-score matrices with the built-in model (cached) and uploads them;
+2. builds vertical, lateral and longitudinal damage-score matrices with the
+   built-in model (cached) and uploads them;
 3. simulates a fleet of customers drawn from personas: each is a motorcycle
    playing CAN frames of the demo DBC on a bus (python-can ``virtual`` by
    default) with an onboard unit attached that classifies live, records
    MCAP, spools the classified log and uploads it (on a bus that stamps
    frames on arrival, such as SocketCAN, in real time with the bike in a
    child process: :mod:`motoprofile.playback`);
-4. ranks the customers and names the design-relevant one at a percentile;
+4. ranks the customers by vertical, lateral and longitudinal matrices and
+   names the design-relevant one of each kind at a percentile (and compares
+   the personas: the sporty rider should rank above the commuter laterally
+   and longitudinally);
 5. rebuilds that customer's track and speed profiles, simulates the loads
    for the expert rider and shortens the track to its damage-equivalent
    segments;
@@ -42,13 +46,16 @@ __all__ = ["add_parser", "run"]
 DESCRIPTION = """\
 Run the motoprofile main job on embedded defaults. Nothing to install or
 configure: a fleet service starts on SQLite in a temporary folder, a
-population of customers (commuters, tourers, sporty and off-road riders)
-ride synthetic roads of known ISO 8608 class, each bike's CAN frames go over
-a python-can bus to an onboard unit that classifies them live and uploads the
-classified log; the fleet ranks the customers by damage score and names the
-design-relevant customer; replay rebuilds that customer's roads as OpenCRG,
-OpenDRIVE and speed profiles, simulates the loads and finds the damage-
-equivalent short track. A report (HTML with plots) lands in --out.
+population of customers (commuters, tourers, sporty and off-road riders;
+one of each first when --customers allows, the rest drawn by the personas'
+shares) ride synthetic roads of known ISO 8608 class, each bike's CAN frames
+go over a python-can bus to an onboard unit that classifies them live and
+uploads the classified log; the fleet ranks the customers by vertical,
+lateral and longitudinal damage scores and names the design-relevant
+customer of each kind (and says whether the sporty rider ranks above the
+commuter); replay rebuilds the vertical design-relevant customer's roads as
+OpenCRG, OpenDRIVE and speed profiles, simulates the loads and finds the
+damage-equivalent short track. A report (HTML with plots) lands in --out.
 
 On python-can's virtual bus the frames keep their time stamps, so the rides
 play --speed-factor times faster than real time. SocketCAN (a real kernel,
@@ -67,8 +74,14 @@ examples:
   motoprofile demo --bus udp_multicast:239.74.163.2 --customers 2 --hours 0.01
 """
 
-#: Default speed factor on a bus that keeps the sender's time stamps (virtual).
-LOADS = ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n")
+#: The loads the demo stores and ranks, per kind of matrix; the first of each kind names
+#: the kind's design-relevant customer.
+KIND_LOADS: dict[str, tuple[str, ...]] = {
+    "vertical": ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n"),
+    "lateral": ("fy_front_n", "fy_rear_n"),
+    "longitudinal": ("fx_front_n", "fx_rear_n"),
+}
+LOADS = tuple(load for loads in KIND_LOADS.values() for load in loads)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -206,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
 
     from motoprofile.cli import main as cli_main
     from motoprofile.personas import draw_legs, load_personas
-    from motoprofile.report import write_report
+    from motoprofile.report import persona_comparison, write_report
     from onboard.can.live import af_can_available
     from onboard.errors import ConfigError
     from replay.loads.validation import check_ride
@@ -234,11 +247,14 @@ def run(args: argparse.Namespace) -> int:
         analyst_file = Path(tmp) / "analyst.token"
         analyst_file.write_text(analyst + "\n")
 
-        step("damage-score matrices with the built-in model (cached after the first run)")
-        status = cli_main(["replay", "damage-matrix", "-o", str(out / "matrices"), "--seeds",
-                           str(args.seeds), "--executor", args.executor])
-        if status:
-            return status
+        step("damage-score matrices with the built-in model, vertical, lateral and "
+             "longitudinal (cached after the first run)")
+        for kind in KIND_LOADS:
+            status = cli_main(["replay", "damage-matrix", "--kind", kind, "-o",
+                               str(out / "matrices"), "--seeds", str(args.seeds),
+                               "--executor", args.executor])
+            if status:
+                return status
         for load in LOADS:
             doc = json.loads((out / "matrices" / f"{load}.json").read_text())
             r = httpx.put(f"{url}/v1/damage-matrices/{load}", json=doc,
@@ -253,7 +269,10 @@ def run(args: argparse.Namespace) -> int:
              "classifies live, records MCAP and uploads")
         customers = []
         for k in range(args.customers):
-            persona = personas[int(rng.choice(len(personas), p=shares / shares.sum()))]
+            # one customer of each persona first (so every kind's ranking can be checked
+            # on all personas), the rest drawn by the personas' shares
+            persona = (personas[k] if args.customers >= len(personas) > k else
+                       personas[int(rng.choice(len(personas), p=shares / shares.sum()))])
             vehicle_id = f"demo-{k + 1:03d}-{persona.name}"
             legs = draw_legs(persona, rng, args.hours * 3600.0)
             info = ride_customer(vehicle_id, legs, 1000 * args.seed + k, playback,
@@ -281,10 +300,14 @@ def run(args: argparse.Namespace) -> int:
             rankings[load] = r.json()
         design = rankings["fz_front_n"]["design_relevant"]["vehicle_id"]
         persona_of = {c["vehicle_id"]: c["persona"] for c in customers}
-        for load in LOADS:
-            dr = rankings[load]["design_relevant"]
-            print(f"      {load:>11}: design-relevant {dr['vehicle_id']} "
-                  f"({persona_of.get(dr['vehicle_id'], '?')}), score {dr['damage_score']:.3g}")
+        for kind, loads in KIND_LOADS.items():
+            for load in loads:
+                dr = rankings[load]["design_relevant"]
+                print(f"      {kind:>12} {load:>11}: design-relevant {dr['vehicle_id']} "
+                      f"({persona_of.get(dr['vehicle_id'], '?')}), "
+                      f"score {dr['damage_score']:.3g}")
+        for line in persona_comparison(rankings, persona_of):
+            print(f"      {line}")
 
         step(f"replay: {design}'s track, speed profiles, loads, damage-equivalent track")
         track_dir = out / "track"
@@ -326,13 +349,21 @@ def run(args: argparse.Namespace) -> int:
                               seed_dir=seed_dir, loads_csv=loads_csv, check=check,
                               wall_s=time.perf_counter() - t_start,
                               percentile=args.percentile)
-    print(f"\n{'customer':<28} {'persona':<9} {'km':>6} {'fz_front_n score':>17} {'rank':>5}")
-    table = {c["vehicle_id"]: c for c in rankings["fz_front_n"]["customers"]}
-    for c in sorted(customers, key=lambda c: table.get(c["vehicle_id"], {}).get("rank", 99)):
-        row = table.get(c["vehicle_id"], {})
-        mark = "  <- design-relevant" if c["vehicle_id"] == design else ""
-        print(f"{c['vehicle_id']:<28} {c['persona']:<9} {c['km']:>6.1f} "
-              f"{row.get('damage_score', float('nan')):>17.4g} {row.get('rank', '-'):>5}{mark}")
+    leaders = [loads[0] for loads in KIND_LOADS.values()]
+    print(f"\n{'customer':<28} {'persona':<9} {'km':>6}"
+          + "".join(f" {load + ' score':>17} {'rank':>4}" for load in leaders))
+    tables = {load: {c["vehicle_id"]: c for c in rankings[load]["customers"]}
+              for load in leaders}
+    for c in sorted(customers, key=lambda c: tables["fz_front_n"].get(c["vehicle_id"], {})
+                    .get("rank", 99)):
+        marks = [kind for kind, loads in KIND_LOADS.items()
+                 if rankings[loads[0]]["design_relevant"]["vehicle_id"] == c["vehicle_id"]]
+        mark = f"  <- design-relevant ({', '.join(marks)})" if marks else ""
+        cols = ""
+        for load in leaders:
+            row = tables[load].get(c["vehicle_id"], {})
+            cols += f" {row.get('damage_score', float('nan')):>17.4g} {row.get('rank', '-'):>4}"
+        print(f"{c['vehicle_id']:<28} {c['persona']:<9} {c['km']:>6.1f}{cols}{mark}")
     print(_equivalent_summary(equivalent))
     print(f"done in {time.perf_counter() - t_start:.0f} s; report: {report}")
     return 0

@@ -314,6 +314,38 @@ def _coverage_plot(path: Path, rankings: dict[str, Any], customers: list[dict[st
     plot_uncovered_share(path, rows, load=load, design_relevant=design)
 
 
+def persona_comparison(rankings: dict[str, Any], persona_of: dict[str, str],
+                       pairs: tuple[tuple[str, str], ...] = (("sporty", "commuter"),)
+                       ) -> list[str]:
+    """One sentence per kind of matrix: the median damage score of each persona of
+    ``pairs`` in the ranking of the kind's first load (``rankings[load]`` as
+    ``GET /v1/ranking`` gives it), and whether the first persona ranks above the second
+    (the plausibility check of issue 20: sporty above commuter laterally and
+    longitudinally). A persona without customers is said to be missing."""
+    lines = []
+    seen: set[str] = set()
+    for load, r in rankings.items():
+        kind = r.get("kind", "vertical")
+        if kind in seen:
+            continue
+        seen.add(kind)
+        by: dict[str, list[float]] = {}
+        for c in r["customers"]:
+            if c["damage_score"] is not None:
+                by.setdefault(persona_of.get(c["vehicle_id"], "?"), []).append(c["damage_score"])
+        for hi, lo in pairs:
+            if hi not in by or lo not in by:
+                missing = " and ".join(p for p in (hi, lo) if p not in by)
+                lines.append(f"{kind} ({load}): no {missing} customer to compare")
+                continue
+            a, b = float(np.median(by[hi])), float(np.median(by[lo]))
+            verdict = "above" if a > b else "NOT above"
+            ratio = f", x{a / b:.3g}" if b > 0 else ""
+            lines.append(f"{kind} ({load}): {hi} median score {a:.3g} {verdict} {lo} "
+                         f"{b:.3g}{ratio}")
+    return lines
+
+
 def write_report(out: Path, *, customers: list[dict[str, Any]], rankings: dict[str, Any],
                  design: str, profile: dict[str, Any], equivalent: dict[str, Any],
                  track_dir: Path, seed_dir: Path, loads_csv: Path, wall_s: float,
@@ -321,9 +353,17 @@ def write_report(out: Path, *, customers: list[dict[str, Any]], rankings: dict[s
     """Write ``out/report.html`` and its plots; return the page's path."""
     persona_of = {c["vehicle_id"]: c["persona"] for c in customers}
     design_per_load = {load: r["design_relevant"]["vehicle_id"] for load, r in rankings.items()}
+    leaders: dict[str, str] = {}  # kind -> its first load, which names its design customer
+    for load, r in rankings.items():
+        leaders.setdefault(r.get("kind", "vertical"), load)
+    design_by_kind = {kind: {"load": load, "vehicle_id": design_per_load[load],
+                             "persona": persona_of.get(design_per_load[load], "?")}
+                      for kind, load in leaders.items()}
+    comparison = persona_comparison(rankings, persona_of)
     plots = out / "plots"
     plots.mkdir(exist_ok=True)
-    _ranking_plot(plots / "ranking.png", rankings, persona_of, design_per_load)
+    _ranking_plot(plots / "ranking.png", {load: rankings[load] for load in leaders.values()},
+                  persona_of, design_per_load)
     _coverage_plot(plots / "uncovered.png", rankings, customers, design)
     _histogram_plot(plots / "histograms.png", profile)
     _equivalent_plot(plots / "equivalent.png", loads_csv, equivalent)
@@ -341,10 +381,18 @@ def write_report(out: Path, *, customers: list[dict[str, Any]], rankings: dict[s
                     f"<td>{c['frames']:,}</td><td>{c['dropped']}</td>{cells}</tr>")
     head = "".join(f"<th>{load}</th>" for load in rankings)
     dr_rows = "".join(
-        f"<tr><td>{load}</td><td>{html.escape(r['design_relevant']['vehicle_id'])}</td>"
+        f"<tr><td>{r.get('kind', 'vertical')}</td><td>{load}</td>"
+        f"<td>{html.escape(r['design_relevant']['vehicle_id'])}</td>"
         f"<td>{persona_of.get(r['design_relevant']['vehicle_id'], '?')}</td>"
         f"<td>{r['design_relevant']['damage_score']:.4g}</td></tr>"
         for load, r in rankings.items())
+    kind_rows = "".join(
+        f"<tr><td>{kind}</td><td>{d['load']}</td><td>{html.escape(d['vehicle_id'])}</td>"
+        f"<td>{d['persona']}</td></tr>" for kind, d in design_by_kind.items())
+    comparison_items = "".join(f"<li>{html.escape(line)}</li>" for line in comparison)
+    matrix_imgs = "".join(_img(out / "matrices" / name) for name in (
+        "matrices.png", "matrices-lateral.png", "matrices-longitudinal.png")
+        if (out / "matrices" / name).exists())
     speed_imgs = "".join(_img(p) for p in sorted(track_dir.glob("speed-*.png")))
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>motoprofile demo report</title>
@@ -363,14 +411,24 @@ which ranked them with damage-score matrices from the built-in load model. The
 design-relevant customer at the {percentile:g}th percentile (nearest rank) of the front tyre
 load is <b>{html.escape(design)}</b> ({persona_of.get(design, '?')}). Wall time
 {wall_s:.0f} s.</p>
+<h2>Design-relevant customer per kind</h2>
+<p>Vertical matrices score the class x speed histogram (thesis Eq. 4.2), lateral ones the
+curvature x speed histogram (Eq. 5.6, the thesis' standard curve in every cell, ridden by the
+built-in quasi-steady cornering model), longitudinal ones the acceleration x speed histogram
+the onboard unit computes from the speed signal (a standard braking or acceleration per
+cell).</p>
+<table><tr><th>kind</th><th>load</th><th>customer</th><th>persona</th></tr>
+{kind_rows}</table>
+<p>Plausibility on the personas (median damage score per persona):</p>
+<ul>{comparison_items}</ul>
 <h2>Design-relevant customer per load</h2>
-<table><tr><th>load</th><th>customer</th><th>persona</th><th>damage score</th></tr>
+<table><tr><th>kind</th><th>load</th><th>customer</th><th>persona</th><th>damage score</th></tr>
 {dr_rows}</table>
 <h2>Customers</h2>
 <table><tr><th>customer</th><th>persona</th><th>km</th><th>classified correctly</th>
 <th>CAN frames</th><th>dropped</th>{head}</tr>
 {''.join(rows)}</table>
-<p>Damage scores are d_tot = &sum; n_ij d_ij (thesis Eq. 4.2) in N<sup>5</sup>; "(#k)" is the
+<p>Damage scores are d_tot = &sum; n_ij d_ij (thesis Eq. 4.2, 5.6) in N<sup>5</sup>; "(#k)" is the
 rank. Seconds in cells outside the service range are reported by the fleet as uncovered
 exposure ({sum(c['uncovered_seconds'] for c in first['customers']):.0f} s in all for
 {first['load']}).</p>
@@ -381,7 +439,7 @@ cells without a damage score (special and misuse region), in rank order.</p>
 <h2>{html.escape(design)}: class x speed and curvature x speed</h2>
 {_img(plots / 'histograms.png')}
 <h2>Damage-score matrices (built-in model)</h2>
-{_img(out / 'matrices' / 'matrices.png')}
+{matrix_imgs}
 <h2>Rebuilt road: elevation and PSD against the ISO classes</h2>
 {_img(seed_dir / 'road.png')}
 <h2>Trajectory and speed profiles per rider</h2>
@@ -396,7 +454,8 @@ cells without a damage score (special and misuse region), in rank order.</p>
     path = out / "report.html"
     path.write_text(page, encoding="utf-8")
     (out / "summary.json").write_text(json.dumps({
-        "design_relevant": design_per_load, "percentile": percentile,
+        "design_relevant": design_per_load, "design_relevant_by_kind": design_by_kind,
+        "persona_comparison": comparison, "percentile": percentile,
         "customers": customers, "equivalent": {k: equivalent.get(k) for k in (
             "segments", "length_m", "length_share", "optimal", "written_length_m",
             "verified", "verification", "repair")}, "wall_s": wall_s,

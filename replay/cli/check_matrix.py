@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     # On stderr, so that stdout stays the table (or the JSON) it always was.
     print(f"motoprofile: {'' if ride.vehicle_checked else 'warning: '}{ride.describe()}",
           file=sys.stderr)
-    matrices = read_matrix_folder(Path(args.matrices))
+    matrices = read_matrix_folder(Path(args.matrices), "vertical")
     checks = matrix_quotients(loads, log, matrices, beta=args.beta)
     if args.json:
         json.dump([{"load": c.load, "measured": c.measured, "estimate": c.estimate,

@@ -100,12 +100,15 @@ def matrix_quotients(loads: Mapping[str, np.ndarray], log: ClassifiedLog,
     return out
 
 
-def read_matrix_folder(folder: str | Path) -> dict[str, dict[str, DamageMatrix]]:
+def read_matrix_folder(folder: str | Path, kind: str | None = None
+                       ) -> dict[str, dict[str, DamageMatrix]]:
     """``{load: {statistic: matrix}}`` of a folder, by what each file says it holds.
 
     ``replay damage-matrix -o DIR`` writes ``<load>.<statistic>.json`` and
     ``<load>.json`` (one of them again): the same (load, statistic) twice is
-    fine if both files agree; different values are refused.
+    fine if both files agree; different values are refused. ``kind``, if
+    given, keeps only the matrices of that kind (the three kinds' loads have
+    different names, so one folder may hold all of them).
     """
     path = Path(folder)
     if not path.is_dir():
@@ -115,6 +118,8 @@ def read_matrix_folder(folder: str | Path) -> dict[str, dict[str, DamageMatrix]]
     seen: dict[tuple[str, str], Path] = {}
     for file in sorted(path.glob("*.json")):
         m = read_damage_matrix(file)
+        if kind is not None and m.kind != kind:
+            continue
         key = (m.load, m.statistic)
         if key in seen and out[m.load][m.statistic].values != m.values:
             raise LoadModelError(f"{seen[key].name} and {file.name} both hold the "
@@ -123,7 +128,8 @@ def read_matrix_folder(folder: str | Path) -> dict[str, dict[str, DamageMatrix]]
         seen.setdefault(key, file)
         out.setdefault(m.load, {})[m.statistic] = m
     if not out:
-        raise LoadModelError(f"{path}: no damage matrices (*.json) in it")
+        what = f"{kind} damage matrices" if kind else "damage matrices"
+        raise LoadModelError(f"{path}: no {what} (*.json) in it")
     return out
 
 
@@ -141,4 +147,4 @@ def check_ride(loads_csv: str | Path, log_json: str | Path, matrices: str | Path
     loads = read_csv_columns(loads_csv)
     log = read_classified_log(log_json)
     check_one_ride(loads_csv, loads, log, Path(log_json).name)
-    return matrix_quotients(loads, log, read_matrix_folder(matrices), beta=beta)
+    return matrix_quotients(loads, log, read_matrix_folder(matrices, "vertical"), beta=beta)

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import numpy as np
 import pytest
 
 from fleet.db.engine import Database
@@ -82,6 +83,10 @@ class Fleet:
                                           source="thesis Table 4.6"),
                   DamageMatrix.from_array("fy_front_n", "lateral", lateral_values(),
                                           source="test triangle"),
+                  DamageMatrix.from_array("fx_front_n", "longitudinal",
+                                          np.abs(np.linspace(-1.0, 1.0, 11))[:, None]
+                                          * np.ones((11, 12)) + 0.1,
+                                          source="test braking and acceleration"),
                   # the max series of the same load, put last: the ranking stays median
                   DamageMatrix.from_array("fz_front_n", "vertical", MAX_VALUES,
                                           statistic="max", source="test max")):
@@ -203,7 +208,8 @@ def test_customer_heat_maps_profile_and_screenshot(page: Any, fleet: Fleet,
     page.click('.ranking[data-load="fz_front_n"] tr.design-relevant button.link')
     page.wait_for_selector(f'#customer-detail[data-vehicle="{vehicle}"] #map-lateral rect.cell')
     detail = fleet.api(f"/v1/customers/{vehicle}")
-    for kind, shape in (("vertical", (8, 12)), ("lateral", (12, 12))):
+    for kind, shape in (("vertical", (8, 12)), ("lateral", (12, 12)),
+                        ("longitudinal", (11, 12))):
         cells = page.locator(f"#map-{kind} rect.cell")
         assert cells.count() == shape[0] * shape[1]
         coloured = cells.evaluate_all(
@@ -235,6 +241,14 @@ def test_customer_heat_maps_profile_and_screenshot(page: Any, fleet: Fleet,
         f"motoprofile replay track --fleet {fleet.url} --customer {vehicle} -o track-{vehicle}")
     page.hover("#map-vertical rect.cell >> nth=14")
     assert page.inner_text("#map-vertical .readout").startswith("Class B, 15 m/s: ")
+    page.hover("#map-longitudinal rect.cell >> nth=13")  # row 1: -0.8 g, 10 m/s
+    assert page.inner_text("#map-longitudinal .readout").startswith("Braking 0.8 g, 10 m/s: ")
+    # the design-relevant customer of each kind, as the API names it (issue 20)
+    for kind, load in (("vertical", "fz_front_n"), ("lateral", "fy_front_n"),
+                       ("longitudinal", "fx_front_n")):
+        want = fleet.api("/v1/ranking", load=load, percentile=95)["design_relevant"]
+        item = page.wait_for_selector(f'.design-per-kind li[data-kind="{kind}"]')
+        assert item.get_attribute("data-vehicle") == want["vehicle_id"]
     folder = Path(os.environ.get("MOTOPROFILE_ARTIFACTS")
                   or tmp_path_factory.mktemp("artifacts"))
     folder.mkdir(parents=True, exist_ok=True)

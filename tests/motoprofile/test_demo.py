@@ -64,6 +64,18 @@ def test_demo_small_end_to_end(tmp_path: Path, capsys, n_customers: int, hours: 
         assert 0.5 <= summary["check"][load]["quotient"]["median"] <= 3.0, summary["check"]
     for load, v in eq["verified"].items():
         assert v["share"] is None or f"{load} {100 * v['share']:.0f} %" in text
+    # Issue 20: all three kinds of matrix are built, stored and ranked; the design-relevant
+    # customer of each kind is printed and in the report, as the fleet names it.
+    by_kind = summary["design_relevant_by_kind"]
+    assert set(by_kind) == {"vertical", "lateral", "longitudinal"}
+    for kind, d in by_kind.items():
+        assert summary["design_relevant"][d["load"]] == d["vehicle_id"]
+        assert f"{kind:>12} {d['load']:>11}: design-relevant {d['vehicle_id']}" in text
+    assert "Design-relevant customer per kind" in page and page.count("data:image/png") >= 8
+    if n_customers >= 4:  # one customer of each persona: the sporty rider above the commuter
+        for kind in ("lateral", "longitudinal"):
+            (line,) = [x for x in summary["persona_comparison"] if x.startswith(kind)]
+            assert " above commuter" in line and "NOT" not in line, line
 
 
 def test_top_level_help(capsys) -> None:

@@ -15,6 +15,8 @@ const MAX_CUSTOMER_ROWS = 500;
 const PAGE = 10000; // the API's largest page of customers
 const DEFAULT_LOADS = 8; // ticked at first; the API takes up to MAX_LOADS per question
 const MAX_LOADS = 32;
+const G_MPS2 = 9.81; // g of the lateral and longitudinal axes (onboard.histograms)
+const KINDS = ["vertical", "lateral", "longitudinal"];
 
 const state = {
   series: [], // newest matrix of every series (load, statistic): GET /v1/damage-matrices
@@ -156,6 +158,12 @@ function axes(kind, rows, speeds) {
     return { rows, cols: speeds, rowTitle: "class", colTitle: "speed (m/s)",
       rowName: (r) => `Class ${r}` };
   }
+  if (kind === "longitudinal") {
+    // rows in m/s^2 (-1 g braking .. +1 g), shown in g as the axis is built
+    return { rows: rows.map((a) => (Number(a) / G_MPS2).toFixed(1)), cols: speeds,
+      rowTitle: "g", colTitle: "speed (m/s)",
+      rowName: (r) => (Number(r) < 0 ? `Braking ${-Number(r)} g` : `Accelerating ${r} g`) };
+  }
   return { rows: rows.map((c) => Number(c).toPrecision(3)), cols: speeds,
     rowTitle: "1/m", colTitle: "speed (m/s)", rowName: (r) => `Curvature ${r} 1/m` };
 }
@@ -202,8 +210,25 @@ async function loadRanking() {
   });
   if (seq !== state.seq.ranking) return; // a newer question is on its way
   state.rankings = doc.rankings;
-  box.replaceChildren(...doc.rankings.map(renderRanking));
+  box.replaceChildren(renderDesignPerKind(doc.rankings), ...doc.rankings.map(renderRanking));
   if (state.selected) renderCustomerScores();
+}
+
+function renderDesignPerKind(rankings) {
+  // the design-relevant customer of each kind: that of the kind's first ranked load
+  const items = [];
+  for (const kind of KINDS) {
+    const r = rankings.find((x) => x.kind === kind);
+    if (!r || !r.design_relevant) continue;
+    items.push(el("li", { dataset: { kind, vehicle: r.design_relevant.vehicle_id } },
+      el("span", { class: "tag" }, kind), ` ${r.load}: `,
+      el("button", { type: "button", class: "link strong",
+        onclick: () => showCustomer(r.design_relevant.vehicle_id) },
+      r.design_relevant.vehicle_id)));
+  }
+  return el("div", { class: "design-per-kind" },
+    el("h3", {}, `Design-relevant per kind at P${percentile()}`),
+    items.length ? el("ul", {}, ...items) : el("p", { class: "hint" }, "No customers yet."));
 }
 
 function renderRanking(r) {
@@ -336,6 +361,14 @@ async function showCustomer(vehicleId) {
   renderCustomerScores();
   drawCustomerMap("vertical", v);
   drawCustomerMap("lateral", l);
+  const lon = c.histograms.longitudinal;
+  if (lon) {
+    drawCustomerMap("longitudinal", lon, c.unmeasured_longitudinal_s
+      ? `${c.unmeasured_longitudinal_s} s of older logs without longitudinal data` : "");
+  } else {
+    $("map-longitudinal").replaceChildren(el("h3", {}, "Longitudinal"),
+      el("p", { class: "hint" }, "No longitudinal histogram."));
+  }
 }
 
 function term(name, value) {
@@ -356,15 +389,17 @@ function renderCustomerScores() {
   dd.replaceChildren(...(parts.length ? parts : ["–"]));
 }
 
-function drawCustomerMap(kind, hist) {
+function drawCustomerMap(kind, hist, extraNote = "") {
   // hatch the cells that the first ticked matrix of this kind leaves without a score
   const m = state.matrices.find((x) => x.matrix.kind === kind && state.loads.has(x.load));
   const mask = m ? m.matrix.values.map((row) => row.map((d) => d === null)) : null;
   const box = $(`map-${kind}`);
-  const title = kind === "vertical" ? "Seconds per road class × speed"
-    : "Seconds per curvature × speed";
+  const title = { vertical: "Seconds per road class × speed",
+    lateral: "Seconds per curvature × speed",
+    longitudinal: "Seconds per longitudinal acceleration × speed" }[kind];
   const note = kind === "lateral" && hist.invalid_cell_s
-    ? el("p", { class: "hint" }, `${hist.invalid_cell_s} s outside the curvature rows`) : "";
+    ? el("p", { class: "hint" }, `${hist.invalid_cell_s} s outside the curvature rows`)
+    : extraNote ? el("p", { class: "hint" }, extraNote) : "";
   box.replaceChildren(el("h3", {}, title), heatmap({
     ...axes(kind, hist.rows, hist.speed_bins_mps), values: hist.counts, unit: "s", kind,
     mask, maskNote: m ? m.load : "" }), note);

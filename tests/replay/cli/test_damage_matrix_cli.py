@@ -101,6 +101,10 @@ def test_check_matrix_cli(tmp_path: Path, capsys) -> None:
     out = tmp_path / "m"
     main(["replay", "damage-matrix", "-o", str(out), "--length-m", "60", "--seeds", "1",
           "--executor", "serial", "--no-cache", "--quiet"])
+    # the other kinds share the folder (their loads have other names, issue 20): the
+    # check pairs the class x speed histogram with the vertical matrices only
+    main(["replay", "damage-matrix", "--kind", "longitudinal", "-o", str(out), "--seeds", "1",
+          "--executor", "serial", "--no-cache", "--quiet"])
     layout = ClassLayout(boundaries_m=np.array([0.0, 500.0]), class_index=np.array([1]))
     z = RoadGenerator(layout, RoadSettings(method="fft"), seed=1).elevation_m()
     res = simulate_loads(LoadModel.default(), np.arange(z.size) * 0.05, z,
