@@ -33,7 +33,7 @@ from fleet.services.matrices import bound_problems, list_matrices
 from fleet.services.ranking import score_cells
 from onboard.damage_matrix import DamageMatrix, read_damage_matrix, to_json_dict
 
-__all__ = ["FleetScores", "fleet_scores", "matrices_from_files", "select_loads",
+__all__ = ["POPULATION_KINDS", "FleetScores", "fleet_scores", "matrices_from_files", "select_loads",
            "stored_matrices"]
 
 
@@ -96,6 +96,10 @@ def matrices_from_files(paths: Sequence[str | Path],
     return out
 
 
+POPULATION_KINDS = ("vertical", "lateral")
+"""The kinds of damage matrix a synthetic population has histograms for."""
+
+
 def stored_matrices(db: Database, statistic: str = "median") -> list[tuple[DamageMatrix, str]]:
     """The newest matrix of every load's ``statistic`` series in the database, with
     ``version N`` as origin."""
@@ -104,17 +108,29 @@ def stored_matrices(db: Database, statistic: str = "median") -> list[tuple[Damag
 
 def select_loads(matrices: Sequence[tuple[DamageMatrix, str]],
                  loads: Sequence[str] | None) -> list[tuple[DamageMatrix, str]]:
-    """The matrices of ``loads`` in that order (all of them for None)."""
+    """The matrices of ``loads`` in that order (for None: all of the kinds a synthetic
+    population has histograms of, vertical and lateral; the personas have no
+    longitudinal model, so a longitudinal load named here is refused)."""
     if not matrices:
         raise NotFound("no damage matrices: import some with 'motoprofile fleet matrices "
                        "import' or give --matrices DIR")
     if not loads:
-        return list(matrices)
+        modelled = [(m, o) for m, o in matrices if m.kind in POPULATION_KINDS]
+        if not modelled:
+            raise NotFound("no vertical or lateral damage matrix, the kinds a synthetic "
+                           "population is scored with")
+        return modelled
     by_load = {m.load: (m, o) for m, o in matrices}
     missing = [x for x in loads if x not in by_load]
     if missing:
         raise NotFound(f"no damage matrix for load(s) {', '.join(missing)}; there are: "
                        f"{', '.join(by_load)}")
+    other = [x for x in loads if by_load[x][0].kind not in POPULATION_KINDS]
+    if other:
+        raise FleetConfigError(f"load(s) {', '.join(other)}: a synthetic population has no "
+                               "longitudinal histograms (the personas have no braking "
+                               "model); rank the real fleet with 'fleet rank --kind "
+                               "longitudinal'")
     return [by_load[x] for x in dict.fromkeys(loads)]
 
 

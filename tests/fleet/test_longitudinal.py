@@ -137,3 +137,19 @@ def test_rank_by_kind_in_the_api_and_the_cli(client, tokens, database, capsys) -
     assert "fx_front_n (longitudinal, matrix v1, median)" in out and "fx_rear_n (" in out
     assert main(["fleet", "rank", "--database", url]) == 2
     assert "name a load (--load fz_front_n) or a kind" in capsys.readouterr().err
+
+
+def test_a_synthetic_population_leaves_longitudinal_matrices_out() -> None:
+    # fleet population's personas have no braking model: scoring them with a longitudinal
+    # matrix would give every synthetic customer zero damage, silently
+    from fleet.errors import FleetConfigError
+    from fleet.population.inputs import select_loads
+    from onboard.damage_matrix import TABLE_4_6_FZ_FRONT
+
+    fz = DamageMatrix.from_array("fz_front_n", "vertical", np.array(
+        [[np.nan if x is None else x for x in row] for row in TABLE_4_6_FZ_FRONT]),
+        source="thesis Table 4.6")
+    found = [(fz, "a"), (FX, "b")]
+    assert select_loads(found, None) == [(fz, "a")]
+    with pytest.raises(FleetConfigError, match="no longitudinal histograms"):
+        select_loads(found, ["fz_front_n", "fx_front_n"])
