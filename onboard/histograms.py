@@ -51,7 +51,7 @@ import itertools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import numpy as np
 
@@ -455,6 +455,18 @@ class _Accumulator:
         """Counted seconds faster than 62.5 m/s (they are in the last column)."""
         return self._above
 
+    @classmethod
+    def from_table(cls, t: HistogramTable) -> Self:
+        """An accumulator that continues from snapshot ``t``."""
+        h = cls()
+        h._load(t)
+        return h
+
+    @classmethod
+    def from_json(cls, d: Any) -> Self:
+        """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
+        return cls.from_table(HistogramTable.from_json(d, cls.kind))
+
     def table(self) -> HistogramTable:
         """Immutable snapshot."""
         return HistogramTable(
@@ -506,18 +518,6 @@ class VerticalHistogram(_Accumulator):
             )
         self._add_cells(k.astype(np.int64), v, d)
 
-    @classmethod
-    def from_table(cls, t: HistogramTable) -> VerticalHistogram:
-        """An accumulator that continues from snapshot ``t``."""
-        h = cls()
-        h._load(t)
-        return h
-
-    @classmethod
-    def from_json(cls, d: Any) -> VerticalHistogram:
-        """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
-        return cls.from_table(HistogramTable.from_json(d, "vertical"))
-
 
 class LongitudinalHistogram(_Accumulator):
     """Seconds per longitudinal acceleration row x speed bin, with distance beside."""
@@ -535,18 +535,6 @@ class LongitudinalHistogram(_Accumulator):
         none, skipped), mean ``speed_mps`` (m/s) and ``distance_m`` (m) of each second."""
         a, v, d = _broadcast(accel_mps2, speed_mps, distance_m)
         self._add_cells(longitudinal_row_index(a), v, d)
-
-    @classmethod
-    def from_table(cls, t: HistogramTable) -> LongitudinalHistogram:
-        """An accumulator that continues from snapshot ``t``."""
-        h = cls()
-        h._load(t)
-        return h
-
-    @classmethod
-    def from_json(cls, d: Any) -> LongitudinalHistogram:
-        """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
-        return cls.from_table(HistogramTable.from_json(d, "longitudinal"))
 
 
 class LateralHistogram(_Accumulator):
@@ -570,15 +558,3 @@ class LateralHistogram(_Accumulator):
     def invalid_cell_s(self) -> int:
         """Counted seconds in cells with ``v^2 c > 1 g`` (kept in ``counts_s`` too)."""
         return int(self._counts[~_LATERAL_VALID].sum())
-
-    @classmethod
-    def from_table(cls, t: HistogramTable) -> LateralHistogram:
-        """An accumulator that continues from snapshot ``t``."""
-        h = cls()
-        h._load(t)
-        return h
-
-    @classmethod
-    def from_json(cls, d: Any) -> LateralHistogram:
-        """An accumulator that continues from :meth:`to_json` output (SchemaError if bad)."""
-        return cls.from_table(HistogramTable.from_json(d, "lateral"))

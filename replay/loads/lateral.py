@@ -70,18 +70,14 @@ from __future__ import annotations
 import numpy as np
 
 from onboard.curves import CurveDetector, CurveDetectorConfig
-from onboard.durability import damage
 from onboard.histograms import LATERAL_ROWS_1PM, SPEED_BINS_MPS, lateral_row_index
 from onboard.histograms import lateral_valid_cells as _valid_cells
-from onboard.iso8608 import class_index as iso_class_index
-from onboard.iso8608 import gd_n0_m3
 from onboard.pipeline import curve_config_for
 from onboard.vehicle import Vehicle
 from replay.loads.cornering import cornering_state
 from replay.loads.kinds import KindSpec
-from replay.loads.matrix import CellResult, MatrixSettings
+from replay.loads.matrix import CellResult, MatrixSettings, manoeuvre_cell, manoeuvre_road_m
 from replay.loads.model import LoadModel, simulate_loads
-from replay.road import fft_road_m
 
 __all__ = ["LATERAL_LOADS", "MANOEUVRE_S", "PHASES", "REFERENCE_CELL", "SPEC", "counted_seconds",
            "curvature_profile", "manoeuvre_seconds_by_row", "simulate_lateral_cell"]
@@ -161,12 +157,7 @@ def manoeuvre_road(model: LoadModel, row: int, speed_mps: float, seed: int,
     length = speed_mps * duration + model.vehicle.wheelbase_m + 1.0
     n = int(np.ceil(length / settings.ds_m)) + 1
     s = np.arange(n) * settings.ds_m
-    if settings.road_class is None:
-        z = np.zeros(n)
-    else:
-        road_seed = seed * 1000 + row * 37 + round(speed_mps) + 500_000
-        z = fft_road_m(n, settings.ds_m, gd_n0_m3(iso_class_index(settings.road_class)),
-                       seed=road_seed)
+    z = manoeuvre_road_m(settings, n, seed, row, speed_mps, salt=500_000)
     start = speed_mps * settings.run_in_s + model.vehicle.cog_to_rear_m  # the CoG enters it
     c = curvature_profile(s, start, speed_mps, LATERAL_ROWS_1PM[row])
     return s, z, c, duration
@@ -181,15 +172,8 @@ def simulate_lateral_cell(model: LoadModel, row: int, speed_mps: float, seed: in
                          np.array([speed_mps, speed_mps]), curvature_1pm=c)
     t = res.t_s
     curve = (t >= settings.run_in_s) & (t < settings.run_in_s + sum(MANOEUVRE_S))
-    after = t >= settings.run_in_s
-    out_d: dict[str, list[float]] = {}
-    out_max: dict[str, float] = {}
-    for load, column in LATERAL_LOADS.items():
-        x = res.columns[column]
-        out_d[load] = [damage(x[curve], beta=settings.beta).damage]
-        out_max[load] = float(np.max(np.abs(x[after])))
-    lift = max(res.lift_off_s) / max(float(np.sum(after)) / res.fs_hz, 1e-9)
-    return CellResult(row, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
+    return manoeuvre_cell(res.columns, max(res.lift_off_s), res.fs_hz, LATERAL_LOADS, curve,
+                          t >= settings.run_in_s, row, speed_mps, seed, settings)
 
 
 def _counted(model: LoadModel, row: int, speed_mps: float) -> float:

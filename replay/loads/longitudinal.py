@@ -48,20 +48,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from onboard.durability import damage
 from onboard.histograms import (
     LONGITUDINAL_ROWS_MPS2,
     SPEED_BINS_MPS,
     STANDSTILL_BELOW_MPS,
     longitudinal_row_index,
 )
-from onboard.iso8608 import class_index as iso_class_index
-from onboard.iso8608 import gd_n0_m3
 from onboard.longitudinal import second_accelerations
 from replay.loads.kinds import KindSpec
-from replay.loads.matrix import CellResult, MatrixSettings
+from replay.loads.matrix import CellResult, MatrixSettings, manoeuvre_cell, manoeuvre_road_m
 from replay.loads.model import LoadModel, simulate_loads
-from replay.road import fft_road_m
 
 __all__ = ["CRUISE_ROW", "LONGITUDINAL_LOADS", "REFERENCE_CELL", "SPEC", "counted_seconds",
            "manoeuvre_seconds_by_row", "phase_s", "simulate_longitudinal_cell",
@@ -155,30 +151,13 @@ def simulate_longitudinal_cell(model: LoadModel, row: int, speed_mps: float, see
     dist = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
     length = dist + model.vehicle.wheelbase_m + 1.0
     n = int(np.ceil(length / settings.ds_m)) + 1
-    if settings.road_class is None:
-        z = np.zeros(n)
-    else:
-        road_seed = seed * 1000 + row * 37 + round(speed_mps) + 700_000
-        z = fft_road_m(n, settings.ds_m, gd_n0_m3(iso_class_index(settings.road_class)),
-                       seed=road_seed)
+    z = manoeuvre_road_m(settings, n, seed, row, speed_mps, salt=700_000)
     res = simulate_loads(model, np.arange(n) * settings.ds_m, z, t, v)
     ts = res.t_s
     window = (ts >= lead) & (ts < lead + 3 * tp)
-    after = ts >= lead
-    per = round(res.fs_hz)
-    out_d: dict[str, list[float]] = {}
-    out_max: dict[str, float] = {}
-    for load, column in LONGITUDINAL_LOADS.items():
-        x = res.columns[column]
-        if row == CRUISE_ROW:
-            w = x[window]
-            out_d[load] = [damage(w[k * per:(k + 1) * per], beta=settings.beta).damage
-                           for k in range(w.size // per)]
-        else:
-            out_d[load] = [damage(x[window], beta=settings.beta).damage]
-        out_max[load] = float(np.max(np.abs(x[after])))
-    lift = max(res.lift_off_s) / max(float(np.sum(after)) / res.fs_hz, 1e-9)
-    return CellResult(row, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
+    return manoeuvre_cell(res.columns, max(res.lift_off_s), res.fs_hz, LONGITUDINAL_LOADS,
+                          window, ts >= lead, row, speed_mps, seed, settings,
+                          per_second=row == CRUISE_ROW)
 
 
 def _counted(model: LoadModel, row: int, speed_mps: float) -> float:

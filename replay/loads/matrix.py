@@ -89,6 +89,8 @@ __all__ = [
     "build_matrix_set",
     "cell_key",
     "loads_of",
+    "manoeuvre_cell",
+    "manoeuvre_road_m",
     "simulate_cell",
     "static_loads",
 ]
@@ -215,6 +217,43 @@ def simulate_cell(model: LoadModel, class_index: int, speed_mps: float, seed: in
     counted = float(np.sum(keep)) / res.fs_hz
     lift = max(res.lift_off_s) / max(counted, 1e-9)
     return CellResult(class_index, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
+
+
+def manoeuvre_road_m(settings: MatrixSettings, n: int, seed: int, row: int, speed_mps: float,
+                     salt: int) -> np.ndarray:
+    """Elevation (m) of ``n`` samples every ``settings.ds_m`` under a lateral or longitudinal
+    cell's manoeuvre: ISO 8608 class ``settings.road_class`` (zeros for a smooth road), its
+    seed from the cell, the road seed and the kind's ``salt``."""
+    if settings.road_class is None:
+        return np.zeros(n)
+    road_seed = seed * 1000 + row * 37 + round(speed_mps) + salt
+    return fft_road_m(n, settings.ds_m, gd_n0_m3(iso_class_index(settings.road_class)),
+                      seed=road_seed)
+
+
+def manoeuvre_cell(columns: Mapping[str, np.ndarray], lift_off_s: float, fs_hz: float,
+                   loads: Mapping[str, str], window: np.ndarray, after: np.ndarray, row: int,
+                   speed_mps: float, seed: int, settings: MatrixSettings,
+                   per_second: bool = False) -> CellResult:
+    """A lateral or longitudinal cell's result from its ride's load columns: per matrix load
+    (``loads`` maps it to its column) the damage over the samples of ``window`` (the
+    manoeuvre; ``per_second``: of each whole second of it) and the largest value over
+    ``after`` (the manoeuvre's start to the ride's end); the share of ``after`` with a
+    tyre off the road."""
+    per = round(fs_hz)
+    out_d: dict[str, list[float]] = {}
+    out_max: dict[str, float] = {}
+    for load, column in loads.items():
+        x = columns[column]
+        if per_second:
+            w = x[window]
+            out_d[load] = [damage(w[k * per:(k + 1) * per], beta=settings.beta).damage
+                           for k in range(w.size // per)]
+        else:
+            out_d[load] = [damage(x[window], beta=settings.beta).damage]
+        out_max[load] = float(np.max(np.abs(x[after])))
+    lift = lift_off_s / max(float(np.sum(after)) / fs_hz, 1e-9)
+    return CellResult(row, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
 
 
 def cell_key(model: LoadModel, settings: MatrixSettings, class_index: int, speed_mps: float,
