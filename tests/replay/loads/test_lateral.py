@@ -139,3 +139,35 @@ def test_one_count_is_a_second_and_a_ride_of_known_curves_is_counted_so() -> Non
         d_ij = built.matrices[load]["median"].values_array()[i, j]
         assert built.counted_s[i, j] * d_ij == pytest.approx(cell.damage_per_window[load][0],
                                                              rel=1e-9)
+
+
+def test_cache_executor_and_service_rule_as_for_the_vertical_kind(tmp_path) -> None:
+    # Item 2 of issue 20: the same cache (the kind is part of the key), executors and
+    # service rule. A measured service limit on F_y front makes the cells of high lateral
+    # acceleration special (null); on a smooth road F_y front = F_z,front a_y / g, so the
+    # special cells are exactly those above one lateral acceleration.
+    from replay.executor import open_executor
+    from replay.loads.matrix import cell_key
+
+    limit = 0.6 * MODEL.static_loads_n()[0]  # F_y front at about 0.6 g
+    settings = MatrixSettings(seeds=1, road_class=None, service_limits_n={"fy_front_n": limit})
+    first: dict[str, int] = {}
+    with open_executor("local:2") as ex:
+        a = build_matrix_set(MODEL, settings, kind="lateral", cache_dir=tmp_path, executor=ex,
+                             counts=first)
+    again: dict[str, int] = {}
+    b = build_matrix_set(MODEL, settings, kind="lateral", cache_dir=tmp_path, counts=again)
+    assert first["simulated"] == 78 and again == {"cells": 78, "from_cache": 78, "simulated": 0}
+    for load in a.matrices:
+        np.testing.assert_array_equal(a.matrices[load]["median"].values_array(),
+                                      b.matrices[load]["median"].values_array())
+    assert cell_key(MODEL, settings, 3, 15.0, 0, kind="lateral") != cell_key(
+        MODEL, settings, 3, 15.0, 0)
+    cat = a.categories["fy_front_n"]
+    accel_g = np.outer(LATERAL_ROWS_1PM, np.square(SPEED_BINS_MPS)) / 9.81
+    special = (cat == "special") & VALID
+    assert 0 < special.sum() < 78 and set(cat[VALID]) == {"service", "special"}
+    assert accel_g[special].min() > accel_g[VALID & (cat == "service")].max()
+    m = a.matrices["fy_front_n"]["median"].values_array()
+    assert np.isnan(m[special]).all() and np.isfinite(m[VALID & ~special]).all()
+    assert a.service_limits_n == {"fy_front_n": limit}
