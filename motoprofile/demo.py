@@ -342,13 +342,16 @@ def run(args: argparse.Namespace) -> int:
         equivalent = json.loads((out / "equivalent.json").read_text())
         profile = httpx.get(f"{url}/v1/customers/{design}/profile",
                             headers={"Authorization": f"Bearer {analyst}"}, timeout=60).json()
+        detail = httpx.get(f"{url}/v1/customers/{design}",
+                           headers={"Authorization": f"Bearer {analyst}"}, timeout=60).json()
 
         step("report")
         report = write_report(out, customers=customers, rankings=rankings, design=design,
                               profile=profile, equivalent=equivalent, track_dir=track_dir,
                               seed_dir=seed_dir, loads_csv=loads_csv, check=check,
                               wall_s=time.perf_counter() - t_start,
-                              percentile=args.percentile)
+                              percentile=args.percentile,
+                              longitudinal=detail["histograms"].get("longitudinal"))
     leaders = [loads[0] for loads in KIND_LOADS.values()]
     print(f"\n{'customer':<28} {'persona':<9} {'km':>6}"
           + "".join(f" {load + ' score':>17} {'rank':>4}" for load in leaders))

@@ -67,24 +67,31 @@ def _ranking_plot(path: Path, rankings: dict[str, Any], persona_of: dict[str, st
     plt.close(fig)
 
 
-def _histogram_plot(path: Path, profile: dict[str, Any]) -> None:
+def _histogram_plot(path: Path, profile: dict[str, Any],
+                    longitudinal: dict[str, Any] | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
-    for ax, kind in zip(axes, ("vertical", "lateral"), strict=True):
-        h = profile["histograms"][kind]
+    hists = dict(profile["histograms"])
+    if longitudinal is not None:
+        hists["longitudinal"] = longitudinal
+    kinds = [k for k in ("vertical", "lateral", "longitudinal") if k in hists]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4), layout="constrained")
+    for ax, kind in zip(np.atleast_1d(axes), kinds, strict=True):
+        h = hists[kind]
         counts = np.array(h["counts"], dtype=float)
         im = ax.imshow(np.where(counts > 0, counts, np.nan), aspect="auto", cmap="viridis",
-                       origin="lower" if kind == "vertical" else "upper")
+                       origin="upper" if kind == "lateral" else "lower")
         ax.set_xticks(range(len(h["speed_bins_mps"])), [f"{v:g}" for v in h["speed_bins_mps"]],
                       fontsize=7)
-        labels = h["rows"] if kind == "vertical" else [f"{c:.4f}" for c in h["rows"]]
-        ax.set_yticks(range(len(labels)), labels, fontsize=7)
+        labels = {"vertical": lambda r: r, "lateral": lambda r: f"{r:.4f}",
+                  "longitudinal": lambda r: f"{r / 9.81:+.1f} g"}[kind]
+        ax.set_yticks(range(len(h["rows"])), [labels(r) for r in h["rows"]], fontsize=7)
         ax.set_xlabel("speed bin (m/s)")
-        ax.set_ylabel("ISO 8608 class" if kind == "vertical" else "curvature (1/m)")
+        ax.set_ylabel({"vertical": "ISO 8608 class", "lateral": "curvature (1/m)",
+                       "longitudinal": "longitudinal acceleration"}[kind])
         ax.set_title(f"{kind}: seconds per cell (total {int(counts.sum())} s)")
         fig.colorbar(im, ax=ax, label="s")
     fig.savefig(path, dpi=100)
@@ -349,8 +356,11 @@ def persona_comparison(rankings: dict[str, Any], persona_of: dict[str, str],
 def write_report(out: Path, *, customers: list[dict[str, Any]], rankings: dict[str, Any],
                  design: str, profile: dict[str, Any], equivalent: dict[str, Any],
                  track_dir: Path, seed_dir: Path, loads_csv: Path, wall_s: float,
-                 percentile: float, check: list[Any] | None = None) -> Path:
-    """Write ``out/report.html`` and its plots; return the page's path."""
+                 percentile: float, check: list[Any] | None = None,
+                 longitudinal: dict[str, Any] | None = None) -> Path:
+    """Write ``out/report.html`` and its plots; return the page's path. ``longitudinal``:
+    the design-relevant customer's longitudinal histogram (the customer detail's), drawn
+    beside the profile's vertical and lateral ones."""
     persona_of = {c["vehicle_id"]: c["persona"] for c in customers}
     design_per_load = {load: r["design_relevant"]["vehicle_id"] for load, r in rankings.items()}
     leaders: dict[str, str] = {}  # kind -> its first load, which names its design customer
@@ -365,7 +375,7 @@ def write_report(out: Path, *, customers: list[dict[str, Any]], rankings: dict[s
     _ranking_plot(plots / "ranking.png", {load: rankings[load] for load in leaders.values()},
                   persona_of, design_per_load)
     _coverage_plot(plots / "uncovered.png", rankings, customers, design)
-    _histogram_plot(plots / "histograms.png", profile)
+    _histogram_plot(plots / "histograms.png", profile, longitudinal)
     _equivalent_plot(plots / "equivalent.png", loads_csv, equivalent)
     durability = durability_section(loads_csv, plots)
     first = next(iter(rankings.values()))
@@ -436,7 +446,7 @@ exposure ({sum(c['uncovered_seconds'] for c in first['customers']):.0f} s in all
 <p>Whom the ranking cannot judge: each customer's share of classified riding time in matrix
 cells without a damage score (special and misuse region), in rank order.</p>
 {_img(plots / 'uncovered.png')}
-<h2>{html.escape(design)}: class x speed and curvature x speed</h2>
+<h2>{html.escape(design)}: class, curvature and longitudinal acceleration x speed</h2>
 {_img(plots / 'histograms.png')}
 <h2>Damage-score matrices (built-in model)</h2>
 {matrix_imgs}

@@ -40,3 +40,20 @@ def test_durability_section(tmp_path: Path) -> None:
         assert f"<td>{ride_km / d:,.0f}</td>" in row
         assert ("passes" if d * 50_000 / ride_km < 1 else "fails") in row
     assert "illustrative" in page
+
+
+def test_histogram_plot_draws_the_longitudinal_histogram_beside_the_others(
+        tmp_path: Path) -> None:
+    # Issue 20: the report shows the design-relevant customer's three histograms
+    import matplotlib.image
+
+    from fleet.testing import make_log
+    from motoprofile.report import _histogram_plot
+
+    h = make_log("bike-1", 0, 300, seed=2).histograms
+    profile = {"histograms": {"vertical": h.vertical.to_json(), "lateral": h.lateral.to_json()}}
+    _histogram_plot(tmp_path / "two.png", profile)
+    _histogram_plot(tmp_path / "three.png", profile, h.longitudinal.to_json())
+    two = matplotlib.image.imread(tmp_path / "two.png")
+    three = matplotlib.image.imread(tmp_path / "three.png")
+    assert two.shape[1] == 1100 and three.shape[1] == 1650  # 5.5 in per panel at 100 dpi
