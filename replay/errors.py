@@ -14,8 +14,10 @@ it as one line::
           +-- ExecutorError         an executor specification that cannot be used
           +-- EquivalentTrackError  a damage table or share that cannot give an equivalent track
           +-- ShortTrackError       a selection that cannot be laid out as a short track or ridden
+          +-- LoadModelError        a load-model setting, road or speed profile it cannot simulate
+          +-- TyreError             a tyre table that does not describe a tyre
 
-The modules that raise the last three import them from here and name them
+The modules that raise the last five import them from here and name them
 in their ``__all__`` too (``replay.equivalent.EquivalentTrackError`` is the
 same class).
 
@@ -31,12 +33,14 @@ __all__ = [
     "EquivalentTrackError",
     "ExecutorError",
     "FleetRequestError",
+    "LoadModelError",
     "OutputError",
     "ReplayError",
     "RideMismatchError",
     "RiderError",
     "ShortTrackError",
     "TrackInputError",
+    "TyreError",
 ]
 
 
@@ -78,3 +82,11 @@ class EquivalentTrackError(ReplayError):
 
 class ShortTrackError(ReplayError):
     """A selection that cannot be laid out as a short track, or not ridden again."""
+
+
+class LoadModelError(ReplayError):
+    """A load-model setting, road or speed profile that cannot be simulated."""
+
+
+class TyreError(ReplayError):
+    """A tyre table that does not describe a tyre."""

@@ -56,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from replay.errors import ReplayError
+from replay.errors import TyreError
 
 __all__ = [
     "BASE_RATIO",
@@ -72,9 +72,6 @@ BASE_RATIO = 0.8
 #: Finest grid the cams need; coarser roads are interpolated onto it.
 MAX_GRID_M = 0.01
 
-
-class TyreError(ReplayError):
-    """A tyre table that does not describe a tyre."""
 
 
 @dataclass(frozen=True)
