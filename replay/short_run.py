@@ -96,7 +96,8 @@ def write_short_track(path: str | Path, selected: Sequence[Mapping[str, str]],
         ride_s = s - s[0]
         sources[name] = TrackSource(name, road.u_m - road.u_m[0], z, ride_s,
                                     np.asarray(cols["speed_mps"], np.float64)
-                                    if with_speed else None)
+                                    if with_speed else None,
+                                    road_c_1pm=np.nan_to_num(road.curvature_1pm))
         spacings.append(road.du_m)
         lengths[name] = road.length_m
     ends = {name: float(np.asarray(rides[name]["s_m"])[-1] - np.asarray(rides[name]["s_m"])[0])
@@ -108,8 +109,10 @@ def write_short_track(path: str | Path, selected: Sequence[Mapping[str, str]],
     z = short.z_m
     accel = short.accel_mps2
     write_crg(path, nu=z.size, du_m=ds, v_m=np.array([-1.0, 1.0]),
-              heading_rad=lambda u0, du, n: np.zeros(n),
-              profile_m=lambda start, count: z[start:start + count], max_curvature_1pm=0.0,
+              heading_rad=short.heading_rad,
+              profile_m=lambda start, count: z[start:start + count],
+              max_curvature_1pm=float(np.max(np.abs(short.curvature_1pm)))
+              if short.curvature_1pm is not None else 0.0,
               comment=[f"motoprofile damage-equivalent track: {len(selected)} segments of "
                        f"{segment_m:g} m in {len(pieces)} pieces",
                        f"joins: one wheelbase, then a {join_m:g} m fade"
@@ -142,8 +145,10 @@ def write_short_track(path: str | Path, selected: Sequence[Mapping[str, str]],
         return doc
     _, z_written = ridden_profile_m(written, str(path))
     fs = _sample_rate_hz(rides[used[0]]["t_s"], used[0])
+    # The road as written (float32 headings), cornered like the original rides.
     checks, cols = verify_short_track(short, z_written, model, list(rides.values()), p,
-                                      fs_hz=fs, beta=beta, tolerance=tolerance)
+                                      fs_hz=fs, beta=beta, tolerance=tolerance,
+                                      curvature_1pm=np.nan_to_num(written.curvature_1pm))
     doc["verified"] = {c.load: {"share": c.share, "d_short": c.d_short,
                                 "d_original": c.d_original, "p": c.p, "d_pieces": c.d_pieces,
                                 "d_joins": c.d_joins, "joins_share": c.joins_share,

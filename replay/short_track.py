@@ -105,6 +105,8 @@ class TrackSource:
     ``road_s_m``/``road_z_m``: elevation (m) over distance from the road's
     start (m). ``ride_s_m``/``ride_speed_mps``: the rear wheel's distance
     from the road's start (m) and the speed there (m/s), or ``None``.
+    ``road_c_1pm``: the reference line's curvature (1/m) on ``road_s_m``, or
+    ``None`` for a straight road.
     """
 
     name: str
@@ -112,6 +114,14 @@ class TrackSource:
     road_z_m: np.ndarray
     ride_s_m: np.ndarray | None = None
     ride_speed_mps: np.ndarray | None = None
+    road_c_1pm: np.ndarray | None = None
+
+    def curvature_at(self, s_m: np.ndarray) -> np.ndarray:
+        """Curvature in 1/m at distances ``s_m`` (the end values beyond the ends)."""
+        x = np.asarray(s_m, dtype=np.float64)
+        if self.road_c_1pm is None:
+            return np.zeros(x.shape)
+        return np.interp(x, self.road_s_m, self.road_c_1pm)
 
     def road_at(self, s_m: np.ndarray) -> np.ndarray:
         """Elevation in m at distances ``s_m``; point-reflected beyond both ends."""
@@ -173,7 +183,10 @@ class ShortTrack:
     ``z_m`` holds the elevation in m at ``k ds_m``; ``speed_s_m`` and
     ``speed_mps`` the speed (m/s) over the rear wheel's position (m), or
     ``None`` when no speeds were given; ``accel_mps2`` the joins' limit on
-    acceleration and braking (``None`` without speeds).
+    acceleration and braking (``None`` without speeds); ``curvature_1pm`` the
+    reference line's curvature (1/m) on the elevation's grid: the pieces'
+    own, cross-faded over the joins like the elevation, 0 on the flat run-in
+    and run-out.
     """
 
     ds_m: float
@@ -183,6 +196,14 @@ class ShortTrack:
     speed_s_m: np.ndarray | None
     speed_mps: np.ndarray | None
     accel_mps2: float | None = None
+    curvature_1pm: np.ndarray | None = None
+
+    def heading_rad(self, u0_m: float, du_m: float, count: int) -> np.ndarray:
+        """Heading in rad at ``u0 + k du`` (the curvature integrated from 0 at the start)."""
+        c = self.curvature_1pm if self.curvature_1pm is not None else np.zeros(self.z_m.size)
+        phi = np.concatenate([[0.0], np.cumsum(0.5 * (c[1:] + c[:-1]) * self.ds_m)])
+        grid = np.arange(c.size) * self.ds_m
+        return np.interp(u0_m + np.arange(count) * du_m, grid, phi)
 
     @property
     def length_m(self) -> float:
@@ -267,14 +288,17 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
         return max(1, round(length_m / ds_m))
 
     parts: list[np.ndarray] = []
+    curves: list[np.ndarray] = []
     spans: list[Span] = []
     speed_s: list[np.ndarray] = []
     speed_v: list[np.ndarray] = []
     pos = [0]  # grid samples laid so far (the next sample's index)
 
-    def lay(kind: str, z: np.ndarray, piece: int, v: np.ndarray | None) -> None:
+    def lay(kind: str, z: np.ndarray, piece: int, v: np.ndarray | None,
+            c: np.ndarray) -> None:
         start = pos[0]
         parts.append(z)
+        curves.append(c)
         pos[0] += z.size
         spans.append(Span(kind, start * ds_m, pos[0] * ds_m, piece))
         if v is not None:
@@ -299,13 +323,16 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
     n_run = samples(run_m) if run_m > 0 else 0
     run_in = np.concatenate([np.full(n_run, level),
                              level + _fade(n_fade) * (before - level)])
-    lay("run-in", run_in, 0, None if v_first is None else np.full(run_in.size, v_first))
+    c_in = np.concatenate([np.zeros(n_run), _fade(n_fade) * src.curvature_at(
+        first.start_m - (n_fade - np.arange(n_fade)) * ds_m)])
+    lay("run-in", run_in, 0, None if v_first is None else np.full(run_in.size, v_first), c_in)
     offset = 0.0
     for i, piece in enumerate(pieces):
         src = sources[piece.track]
         n = samples(piece.length_m)
         grid = piece.start_m + np.arange(n) * ds_m
-        lay("piece", src.road_at(grid) + offset, i, src.speed_at(grid) if with_speed else None)
+        lay("piece", src.road_at(grid) + offset, i, src.speed_at(grid) if with_speed else None,
+            src.curvature_at(grid))
         end = piece.start_m + n * ds_m
         v_end = float(src.speed_at(np.array(end))) if with_speed else 0.0
         if i + 1 == len(pieces):  # run-out: fade to a flat level, then flat
@@ -314,7 +341,9 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
             w = _join_weight(n_join, samples(wheelbase_m))
             level = float(np.mean(after[w > 0]))
             z_out = np.concatenate([(1.0 - w) * after + w * level, np.full(n_run + 1, level)])
-            lay("run-out", z_out, i, np.full(z_out.size, v_end) if with_speed else None)
+            c_out = np.concatenate([(1.0 - w) * src.curvature_at(end + np.arange(n_join) * ds_m),
+                                    np.zeros(n_run + 1)])
+            lay("run-out", z_out, i, np.full(z_out.size, v_end) if with_speed else None, c_out)
             break
         nxt = pieces[i + 1]
         nsrc = sources[nxt.track]
@@ -324,7 +353,8 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
         if nxt.track == piece.track and 0.0 <= gap_m <= length:
             # The road between them is no longer than a join would be: ride it.
             grid = end + np.arange(max(1, round(gap_m / ds_m))) * ds_m
-            lay("join", src.road_at(grid) + offset, i, src.speed_at(grid) if with_speed else None)
+            lay("join", src.road_at(grid) + offset, i, src.speed_at(grid) if with_speed else None,
+                src.curvature_at(grid))
             continue
         n_join = samples(length)
         after = src.road_at(end + np.arange(n_join) * ds_m) + offset
@@ -332,8 +362,10 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
         w = _join_weight(n_join, samples(wheelbase_m))
         fade = w > 0
         shift = float(np.mean(after[fade] - into[fade]))  # both roads level over the fade
+        c_join = ((1.0 - w) * src.curvature_at(end + np.arange(n_join) * ds_m)
+                  + w * nsrc.curvature_at(nxt.start_m - (n_join - np.arange(n_join)) * ds_m))
         lay("join", (1.0 - w) * after + w * (into + shift), i,
-            ramp(v_end, v_next, n_join) if with_speed else None)
+            ramp(v_end, v_next, n_join) if with_speed else None, c_join)
         offset = shift
     z = np.concatenate(parts)
     last = spans[-1]
@@ -343,7 +375,9 @@ def layout_short_track(pieces: Sequence[Piece], sources: Mapping[str, TrackSourc
         ds_m=ds_m, z_m=z, pieces=tuple(pieces), spans=tuple(spans),
         speed_s_m=np.concatenate(speed_s) if with_speed else None,
         speed_mps=np.concatenate(speed_v) if with_speed else None,
-        accel_mps2=accel_mps2 if with_speed else None)
+        accel_mps2=accel_mps2 if with_speed else None,
+        curvature_1pm=(np.concatenate(curves)
+                       if any(sources[p.track].road_c_1pm is not None for p in pieces) else None))
 
 
 def default_join_accel_mps2(sources: Sequence[TrackSource]) -> float:
@@ -407,9 +441,14 @@ class LoadCheck:
 def verify_short_track(track: ShortTrack, road_z_m: np.ndarray, model: LoadModel,
                        originals: Sequence[Mapping[str, np.ndarray]],
                        p: Mapping[str, float], *, fs_hz: float, beta: float = 5.0,
-                       tolerance: float = DEFAULT_TOLERANCE
+                       tolerance: float = DEFAULT_TOLERANCE,
+                       curvature_1pm: np.ndarray | None = None
                        ) -> tuple[list[LoadCheck], dict[str, np.ndarray]]:
     """Ride the written road (``road_z_m`` on ``track``'s grid) and compare damages.
+
+    ``curvature_1pm``: the written road's curvature on the same grid (the
+    load model corners there as on the original rides); ``None`` takes the
+    track's own.
 
     ``originals``: the columns of each original ride (a column per load
     named in ``p``); ``fs_hz``: their sample rate (the short ride is
@@ -422,7 +461,9 @@ def verify_short_track(track: ShortTrack, road_z_m: np.ndarray, model: LoadModel
     step_hz = 1.0 / model.step_s
     fs = step_hz / max(1, round(step_hz / fs_hz))
     s = np.arange(road_z_m.size) * track.ds_m
-    ride = simulate_loads(model, s, road_z_m, t, v, out_fs_hz=fs, until_road_end=True)
+    curvature = track.curvature_1pm if curvature_1pm is None else curvature_1pm
+    ride = simulate_loads(model, s, road_z_m, t, v, out_fs_hz=fs, until_road_end=True,
+                          curvature_1pm=curvature)
     cols = ride.columns
     rear = cols["s_m"]
     bounds = np.searchsorted(rear, [sp.start_m for sp in track.spans[1:]])

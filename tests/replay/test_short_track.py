@@ -189,6 +189,49 @@ def test_selection_by_written_road(tmp_path: Path, capsys, length_km: float,
         assert v["share"] == pytest.approx(v["d_short"] / v["d_original"], rel=1e-12)
         assert v["kept"] == (v["share"] >= doc["p"][load] - tol)
     assert doc["verification"]["kept"] == all(v["kept"] for v in doc["verified"].values())
+    # The curves come along: on every piece the written reference line bends as the
+    # original did there (the load model corners on both alike).
+    written_c = np.nan_to_num(read_crg(short).curvature_1pm)
+    original_c = np.nan_to_num(original.curvature_1pm)
+    du = read_crg(short).du_m
+    for piece in w["layout"]:
+        n = int(round((piece["to_m"] - piece["from_m"]) / du)) - 2
+        at = int(round(piece["at_m"] / du)) + 1
+        src = int(round(piece["from_m"] / original.du_m)) + 1
+        np.testing.assert_allclose(written_c[at:at + n], original_c[src:src + n], atol=2e-4)
+    if np.max(np.abs(original_c)) > 0.01:
+        assert np.max(np.abs(written_c)) > 0.005
+
+
+def test_curves_are_laid_out_with_the_road_and_fade_over_the_joins() -> None:
+    # A road bent at 0.02 1/m from 100 to 200 m, entered and left over 10 m
+    # clothoids (curvature linear in distance, as replay's tracks are): a piece
+    # inside the curve keeps it, a straight piece stays straight, and the
+    # curvature fades over the join and the run-in/out as smoothly as the
+    # elevation (no jump of heading rate).
+    src = _source("a", 300.0, 4)
+    c = 0.02 * np.clip(np.minimum(src.road_s_m - 90.0, 210.0 - src.road_s_m) / 10.0, 0, 1)
+    src = TrackSource("a", src.road_s_m, src.road_z_m, src.ride_s_m, src.ride_speed_mps,
+                      road_c_1pm=c)
+    pieces = [Piece("a", ("3", "4"), 30.0, 60.0), Piece("a", ("8", "9"), 120.0, 150.0)]
+    short = layout_short_track(pieces, {"a": src}, 0.05, WHEELBASE_M)
+    assert short.curvature_1pm is not None and short.curvature_1pm.shape == short.z_m.shape
+    spans = [sp for sp in short.spans if sp.kind == "piece"]
+    grid = np.arange(short.z_m.size) * short.ds_m
+    first = (grid >= spans[0].start_m) & (grid < spans[0].end_m)
+    second = (grid >= spans[1].start_m) & (grid < spans[1].end_m)
+    assert np.all(short.curvature_1pm[first] == 0.0)
+    np.testing.assert_allclose(short.curvature_1pm[second], 0.02)
+    assert short.curvature_1pm[0] == 0.0 and short.curvature_1pm[-1] == 0.0
+    # The join fades from 0 to 0.02 by a raised cosine over the 5 m fade: no step.
+    assert np.max(np.abs(np.diff(short.curvature_1pm))) < 0.02 / 50
+    # The heading is the curvature integrated: 0.02 1/m over the 30 m piece turns 0.6 rad.
+    turn = short.heading_rad(spans[1].end_m, 1.0, 1)[0] - short.heading_rad(
+        spans[1].start_m, 1.0, 1)[0]
+    assert turn == pytest.approx(0.02 * 30.0, rel=1e-3)
+    # A straight source lays out no curvature at all.
+    straight = layout_short_track(pieces, {"a": _source("a", 300.0, 4)}, 0.05, WHEELBASE_M)
+    assert straight.curvature_1pm is None
 
 
 def test_a_promise_the_written_road_misses_is_repaired(tmp_path: Path, capsys) -> None:
