@@ -195,9 +195,9 @@ def test_selection_by_written_road(tmp_path: Path, capsys, length_km: float,
     original_c = np.nan_to_num(original.curvature_1pm)
     du = read_crg(short).du_m
     for piece in w["layout"]:
-        n = int(round((piece["to_m"] - piece["from_m"]) / du)) - 2
-        at = int(round(piece["at_m"] / du)) + 1
-        src = int(round(piece["from_m"] / original.du_m)) + 1
+        n = round((piece["to_m"] - piece["from_m"]) / du) - 2
+        at = round(piece["at_m"] / du) + 1
+        src = round(piece["from_m"] / original.du_m) + 1
         np.testing.assert_allclose(written_c[at:at + n], original_c[src:src + n], atol=2e-4)
     if np.max(np.abs(original_c)) > 0.01:
         assert np.max(np.abs(written_c)) > 0.005
