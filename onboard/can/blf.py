@@ -27,10 +27,9 @@ import struct
 import zlib
 from collections.abc import Iterator
 
-import can
 import numpy as np
 
-from onboard.can.formats import BlfReader, describe
+from onboard.can.formats import BlfReader
 from onboard.can.frames import FLAG_REMOTE, FrameBatch
 
 __all__ = ["FastBlfReader"]
@@ -51,13 +50,11 @@ class FastBlfReader(BlfReader):
     """BLF reader with a numpy fast path for classic CAN frames."""
 
     def _batches(self) -> Iterator[FrameBatch]:
+        self._raw = None
         try:
-            head = can.BLFReader(str(self.path))
+            head = self._open()
         except Exception as exc:  # python-can raises several types for a wrong file
-            from onboard.errors import InputError
-
-            raise InputError(f"{self.path}: not a readable {self.format_name} file "
-                             f"({describe(exc)})") from None
+            self._refuse(exc)
         try:
             start_s = float(head.start_timestamp)
             raw = head.file.read()
@@ -71,12 +68,21 @@ class FastBlfReader(BlfReader):
         except _Unsupported:
             yield from super()._batches()  # python-can's reader, one message at a time
             return
-        if damage is not None:
+        del raw
+        if self._raw is not None and self._raw.damage is not None:
+            self._stream_damage(self._raw, int(offsets.size))
+        elif damage is not None:
             self._damaged(int(offsets.size), damage)
-        batch = _gather(stream, offsets, start_s)
+        batch, labels = _gather(stream, offsets, start_s)
+        del stream
+        for value, n in zip(*np.unique(labels, return_counts=True), strict=True):
+            self.channels[str(int(value))] += int(n)
+        if self.channel is not None:
+            want = int(self.channel) if self.channel.isdigit() else -1
+            batch = batch.select(labels == want)
         for k in range(0, len(batch), self.batch_size):
             yield batch.select(np.arange(k, min(k + self.batch_size, len(batch))))
-        self._check_complete(head, len(batch))
+        self._check_complete(head, int(offsets.size))
 
     @staticmethod
     def _containers(raw: bytes) -> tuple[bytes, Exception | None]:
@@ -138,8 +144,10 @@ class FastBlfReader(BlfReader):
         return np.array(offsets, np.int64), np.array(types, np.int64)
 
 
-def _gather(stream: bytes, offsets: np.ndarray, start_s: float) -> FrameBatch:
-    """Frame columns from CAN message objects at ``offsets``."""
+def _gather(stream: bytes, offsets: np.ndarray, start_s: float
+            ) -> tuple[FrameBatch, np.ndarray]:
+    """Frame columns from CAN message objects at ``offsets``, and each frame's
+    channel as the file counts it (1 = CAN 1)."""
     buf = np.frombuffer(stream, np.uint8)
     n = offsets.size
     header = buf[offsets[:, None] + np.arange(4, 6)[None, :]].copy().view("<u2")[:, 0]
@@ -149,6 +157,7 @@ def _gather(stream: bytes, offsets: np.ndarray, start_s: float) -> FrameBatch:
         return buf[at[:, None] + np.arange(width)[None, :]].copy().view(dtype)[:, 0]
 
     unit = field(offsets + 16, 4, "<u4")
+    channel = field(body, 2, "<u2")
     ts = field(offsets + 24, 8, "<u8")
     # Division by an exact power of ten is correctly rounded, like python-can's Decimal.
     t_s = np.where(unit == 1, ts / 1e5, ts / 1e9) + start_s
@@ -161,4 +170,4 @@ def _gather(stream: bytes, offsets: np.ndarray, start_s: float) -> FrameBatch:
     remote = (flags & 0x80) != 0
     return FrameBatch(t_s.astype(np.float64), (can_id & 0x1FFFFFFF).astype(np.uint32),
                       (can_id & 0x80000000) != 0, length, data,
-                      np.where(remote, FLAG_REMOTE, 0).astype(np.uint8)[:n])
+                      np.where(remote, FLAG_REMOTE, 0).astype(np.uint8)[:n]), channel

@@ -400,20 +400,24 @@ class Recording:
     last_log_time_s: float | None = None
 
 
-def _iter_records(path: Path, errors: list[str], counts: dict[str, int]
-                  ) -> Iterator[tuple[str, int, bytes]]:
-    """(topic, log_time ns, data) of every message that can be read, in file order."""
+def _iter_records(path: Path, errors: list[str], counts: dict[str, int],
+                  stream: BinaryIO | None = None) -> Iterator[tuple[str, int, bytes]]:
+    """(topic, log_time ns, data) of every message that can be read, in file order.
+
+    ``stream``: read this (e.g. a decompressing stream of ``path``) instead of
+    opening ``path``."""
     from mcap.reader import NonSeekingReader
 
     try:
-        fh = open(path, "rb")
+        fh = open(path, "rb") if stream is None else stream
     except OSError as exc:
         raise InputError(f"{path}: cannot open ({exc.strerror})") from None
     n = 0
     try:
         # No record is larger than the file: a damaged length field cannot
-        # make the reader allocate more than the data.
-        size = max(path.stat().st_size, 1)
+        # make the reader allocate more than the data (a compressed file:
+        # than 64 times its size, far above what MCAP's zstd chunks inflate to).
+        size = max(path.stat().st_size * (1 if stream is None else 64), 1)
         reader = NonSeekingReader(fh, record_size_limit=min(size, 1 << 30))
         for _schema, channel, message in reader.iter_messages(log_time_order=False):
             n += 1
@@ -488,15 +492,17 @@ _PAD = bytes(64)
 
 
 def iter_recording_frames(path: str | Path, errors: list[str], counts: dict[str, int],
-                          batch_size: int = 65536) -> Iterator[FrameBatch]:
+                          batch_size: int = 65536,
+                          stream: BinaryIO | None = None) -> Iterator[FrameBatch]:
     """Frame batches of ``/can/frames`` in one MCAP file, recovering a truncated file.
 
-    Problems are appended to ``errors`` (text) and ``counts`` (by reason).
+    Problems are appended to ``errors`` (text) and ``counts`` (by reason);
+    ``stream``: read it instead of opening ``path`` (a decompressing stream).
     """
     p = Path(path)
     col = _FrameCollector(counts)
     seen = False
-    for topic, log_ns, payload in _iter_records(p, errors, counts):
+    for topic, log_ns, payload in _iter_records(p, errors, counts, stream):
         if topic != TOPIC_FRAMES:
             continue
         seen = True

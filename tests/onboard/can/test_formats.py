@@ -108,8 +108,10 @@ def test_truncated_files_keep_what_they_can(tmp_path: Path, short_frames, suffix
     raw = full.read_bytes()
     part = tmp_path / f"part{suffix}"
     k = int(len(raw) * cut)
-    while raw[k - 1: k] in (b"\n", b"\r"):  # cut inside a line, as a crash does (mostly)
-        k -= 1
+    if raw[k - 1: k] in (b"\n", b"\r"):  # cut inside a line, as a crash does (mostly):
+        while raw[k - 1: k] in (b"\n", b"\r"):
+            k -= 1
+        k -= 1  # a complete line without its newline is a complete frame (TRC, ASC)
     part.write_bytes(raw[:k])
     got, reader = read_all(part)
     # Something was kept, the leading frames; at half the file not everything (at 93 %

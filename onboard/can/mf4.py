@@ -1,0 +1,3 @@
+"""placeholder"""
+def is_bus_logging(path):
+    return True
