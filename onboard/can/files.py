@@ -25,10 +25,11 @@ Imports numpy and :mod:`onboard` modules below it.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,7 +43,10 @@ from onboard.resample import MAX_TIME_S
 from onboard.rides import RIDE_GAP_S, RideSplit, RideSplitter
 from onboard.signals import CANONICAL
 
-__all__ = ["SPARSE_SLACK_S", "CanRide", "CanRides", "classify_can_files"]
+if TYPE_CHECKING:
+    from onboard.can.mf4 import ChannelMap
+
+__all__ = ["SPARSE_SLACK_S", "CanRide", "CanRides", "classify_can_files", "classify_decoded_mf4"]
 
 #: Seconds a ride may run ahead of its frame count before it is dropped as sparse.
 SPARSE_SLACK_S = 600.0
@@ -109,7 +113,8 @@ class _Ride:
 
 def classify_can_files(files: Sequence[Path], make_session: Callable[[], RideSession],
                        smap: SignalMap, db: Any, ride_gap_s: float = RIDE_GAP_S,
-                       source: str | Path = "", batch_size: int = 65536) -> CanRides:
+                       source: str | Path = "", batch_size: int = 65536,
+                       channel: str | None = None) -> CanRides:
     """Classify the frames of ``files`` ride by ride (rules in the module docstring).
 
     ``make_session``: a new :class:`RideSession` for each ride, called in ride
@@ -117,7 +122,9 @@ def classify_can_files(files: Sequence[Path], make_session: Callable[[], RideSes
     ``max_jump_s`` should be at least ``ride_gap_s``, so that it never
     re-bases what is a real gap inside a ride); ``smap``/``db``: to name a
     missing quantity; ``source``: the input as the user named it, for
-    messages; ``batch_size``: frames read at a time (any gives the same rides).
+    messages; ``batch_size``: frames read at a time (any gives the same rides);
+    ``channel``: read only this bus of a multi-bus log (a log with several
+    buses read whole gets a note naming them).
     """
     out = CanRides()
     splitter = RideSplitter(ride_gap_s)
@@ -133,8 +140,9 @@ def classify_can_files(files: Sequence[Path], make_session: Callable[[], RideSes
                 rides.append(_Ride(len(rides), make_session()))
             rides[k].push(batch.select((split.ride == k) & ~split.glitch))
 
+    buses: Counter[str] = Counter()
     for f in files:
-        reader = open_reader(f, batch_size=batch_size)
+        reader = open_reader(f, batch_size=batch_size, channel=channel)
         for batch in reader.batches():
             batch = _valid_times(batch, rides[-1])
             # The splitter keeps the time of a frame it cannot decide yet (a
@@ -149,15 +157,22 @@ def classify_can_files(files: Sequence[Path], make_session: Callable[[], RideSes
                 batch = batch.select(np.arange(len(split)))
             route(batch, split)
         out.frames += reader.frames
+        buses.update(reader.channels)
         out.notes.extend(reader.errors)
         for k, v in reader.counts.items():
             rides[-1].count(k, v)
     last = splitter.finish()
     if held is not None:
         route(held, last)
+    if channel is not None and buses and not buses.get(channel):
+        raise InputError(f"{source}: no frames on bus {channel!r} (--channel); the log has "
+                         f"{_bus_list(buses)}")
     if not out.frames:
         raise InputError(f"{source}: no CAN frames could be read"
                          + (f" ({'; '.join(out.notes)})" if out.notes else ""))
+    if channel is None and len(buses) > 1:
+        out.notes.append(f"the log holds {len(buses)} buses ({_bus_list(buses)}), read "
+                         "together; select one with --channel if their ids differ in meaning")
     rides[-1].close(smap, db)
     problems: list[str] = []
     for i, ride in enumerate(rides):
@@ -179,6 +194,70 @@ def classify_can_files(files: Sequence[Path], make_session: Callable[[], RideSes
                          f"new one): {len(out.rides)} used"
                          + (f", {len(problems)} skipped" if problems else ""))
     out.notes.extend(f"skipped {p}" for p in problems[:5])
+    return out
+
+
+def _bus_list(buses: Counter[str]) -> str:
+    return ", ".join(f"bus {k or '(unnamed)'} ({n} frames)" for k, n in sorted(buses.items()))
+
+
+def classify_decoded_mf4(path: Path, cmap: ChannelMap, make_session: Callable[[], RideSession],
+                         ride_gap_s: float = RIDE_GAP_S, window_s: float = 60.0) -> CanRides:
+    """Classify a decoded-signal MF4 ride by ride (:mod:`onboard.can.mf4`).
+
+    Rides are cut on the speed channel's time stamps by the rules of
+    :mod:`onboard.rides` (a glitched stamp is dropped and counted as
+    ``speed_mps/time_jump``); every channel's samples go to the ride whose
+    time they fall in, and are pushed in ``window_s`` of time at a time,
+    so each quantity is resampled at its own rate.
+    """
+    from onboard.can.mf4 import read_mf4_signals
+    from onboard.rides import ride_bounds, split_rides
+
+    got = read_mf4_signals(path, cmap)
+    out = CanRides(notes=list(got.notes))
+    t_speed, _ = got.samples["speed_mps"]
+    split = split_rides(t_speed, ride_gap_s)
+    keep = ~split.glitch
+    bounds = ride_bounds(split)
+    starts = np.array([float(np.nanmin(t_speed[a:b][keep[a:b]])) if keep[a:b].any()
+                       else float(t_speed[a]) for a, b in bounds])
+    samples = dict(got.samples)
+    samples["speed_mps"] = (t_speed[keep], samples["speed_mps"][1][keep])
+    problems: list[str] = []
+    for k in range(len(bounds)):
+        lo = starts[k]
+        hi = starts[k + 1] if k + 1 < len(bounds) else np.inf
+        session = make_session()
+        part = {q: (t[(t >= lo) & (t < hi)], v[(t >= lo) & (t < hi)]) if len(bounds) > 1
+                else (t, v) for q, (t, v) in samples.items()}
+        n = sum(t.size for t, _ in part.values())
+        out.frames += n
+        t_all = [t for t, _ in part.values() if t.size]
+        if t_all:
+            t0 = min(float(t[0]) for t in t_all)
+            t1 = max(float(t[-1]) for t in t_all)
+            for w in np.arange(t0, t1 + window_s, window_s):
+                session.push_samples({q: (t[(t >= w) & (t < w + window_s)],
+                                          v[(t >= w) & (t < w + window_s)])
+                                      for q, (t, v) in part.items()})
+        missing = [q for q in session.missing_quantities() if q in CANONICAL]
+        if missing:
+            problems.append(f"no valid samples of {', '.join(missing)} (channels "
+                            f"{', '.join(repr(cmap.ref(q).channel) for q in missing)})")
+            continue
+        counts = {"speed_mps/time_jump": int(np.count_nonzero(split.glitch))} if (
+            k == 0 and split.glitch.any()) else {}
+        log = session.finish(source_counts=counts)
+        t_start = session.ride_start_s
+        out.rides.append(CanRide(k, log, t_start if t_start is not None else 0.0, n))
+    out.skipped = len(problems)
+    if not out.rides:
+        raise SignalError(f"{path}: {problems[0] if problems else 'no samples'}")
+    if len(bounds) > 1:
+        out.notes.append(f"{len(bounds)} rides (samples more than {ride_gap_s:g} s apart start "
+                         f"a new one): {len(out.rides)} used")
+    out.notes.extend(f"skipped a ride: {p}" for p in problems[:5])
     return out
 
 

@@ -34,18 +34,19 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from datetime import UTC, datetime
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from onboard.can.dbc import SignalMap
+from onboard.can.decode import SignalSamples
 from onboard.can.frames import FrameBatch
 from onboard.can.quantities import QuantityDecoder
 from onboard.classified_log import ClassifiedLog, SecondRecord, make_log_id
 from onboard.curves import Curve
-from onboard.errors import SignalError
+from onboard.errors import ConfigError, SignalError
 from onboard.pipeline import RideClassifier, RideSettings
 from onboard.signals import (
     CANONICAL,
@@ -57,6 +58,9 @@ from onboard.signals import (
     check_units,
 )
 from onboard.vehicle import Vehicle
+
+if TYPE_CHECKING:
+    from onboard.can.mf4 import ChannelMap
 
 __all__ = ["RideSession", "SessionListener"]
 
@@ -93,7 +97,9 @@ class RideSession:
     Parameters
     ----------
     db, smap:
-        The DBC (cantools database) and the signal map checked against it.
+        The DBC (cantools database) and the signal map checked against it; or
+        ``db=None`` and a :class:`onboard.can.mf4.ChannelMap` for decoded
+        signals pushed with :meth:`push_samples` (a decoded-signal MF4).
     vehicle:
         The half-vehicle model of the classifier.
     fs_hz, max_gap_s:
@@ -117,8 +123,8 @@ class RideSession:
         Raw values of this much bus time are unit-checked (s).
     """
 
-    def __init__(self, db: Any, smap: SignalMap, vehicle: Vehicle, *, fs_hz: float = 200.0,
-                 max_gap_s: float = 0.1, vehicle_id: str = "unknown-vehicle",
+    def __init__(self, db: Any, smap: SignalMap | ChannelMap, vehicle: Vehicle, *,
+                 fs_hz: float = 200.0, max_gap_s: float = 0.1, vehicle_id: str = "unknown-vehicle",
                  source_digest: str | None = None, settings: RideSettings | None = None,
                  backend: str = "numpy", listeners: Sequence[SessionListener] = (),
                  standstill_end_s: float | None = None, max_jump_s: float = 300.0,
@@ -132,7 +138,7 @@ class RideSession:
         self.standstill_end_s = standstill_end_s
         self.max_jump_s = float(max_jump_s)
         self.unit_window_s = float(unit_window_s)
-        self.decoder = QuantityDecoder(db, smap, backend)
+        self.decoder = QuantityDecoder(db, smap, backend) if db is not None else None
         names = smap.quantities
         self._resampler = Resampler(
             fs_hz=fs_hz, quantities=names,
@@ -175,6 +181,8 @@ class RideSession:
         """Process frames (in arrival order); returns the seconds classified by them."""
         if not len(batch):
             return []
+        if self.decoder is None:
+            raise ConfigError("this session has no DBC: push decoded samples with push_samples")
         batch = self._rebase(batch)
         if self._hash is not None:
             self._hash.update(batch.t_s.tobytes())
@@ -189,13 +197,39 @@ class RideSession:
         q = self.decoder.decode(batch)
         self._add(q.counts)
         self._watch_ignition(q.ignition)
-        present = {name: s for name, s in q.samples.items() if s.t_s.size}
+        return self._process(q.samples, q.counts)
+
+    def push_samples(self, samples: Mapping[str, tuple[np.ndarray, np.ndarray]]
+                     ) -> list[SecondRecord]:
+        """Process decoded quantities instead of frames: ``quantity -> (t_s, value)``,
+        time stamps in s on the source's clock (in order per quantity), values in SI.
+
+        The rest of the chain is the one frames go through (unit checks,
+        resampling of each quantity on its own time stamps, classification),
+        so a quantity at any rate is treated as a CAN signal at that rate.
+        """
+        got = {q: SignalSamples(np.asarray(t, np.float64), np.asarray(v, np.float64))
+               for q, (t, v) in samples.items() if np.size(t)}
+        if not got:
+            return []
+        lo = min(float(x.t_s[0]) for x in got.values())
+        hi = max(float(x.t_s[-1]) for x in got.values())
+        if self.first_frame_s is None:
+            self.first_frame_s = lo
+        self.last_frame_s = hi if self.last_frame_s is None else max(self.last_frame_s, hi)
+        self.frames += sum(x.t_s.size for x in got.values())
+        return self._process(got, {})
+
+    def _process(self, samples: Mapping[str, Any], counts: dict[str, int]
+                 ) -> list[SecondRecord]:
+        """Samples of decoded quantities through the unit check, resampler and classifier."""
+        present = {name: s for name, s in samples.items() if s.t_s.size}
         for name, s in present.items():
             self.samples_seen[name] += int(np.count_nonzero(np.isfinite(s.value)))
             if name == "speed_mps":
                 self._watch_motion(s.t_s, s.value)
             self._buffer_units(name, s.t_s, s.value)
-        self._gps(q.samples)
+        self._gps(samples)
         self._check_units(final=False)
         records: list[SecondRecord] = []
         for name, s in present.items():
@@ -203,7 +237,7 @@ class RideSession:
             # becomes one huge array.
             for part in self._resampler.iter_push_quantity(name, s.t_s, s.value,
                                                            _PART_SAMPLES):
-                records += self._classify(self._fix_counts(part, q.counts, name))
+                records += self._classify(self._fix_counts(part, counts, name))
         return records
 
     def finish(self, start_time: datetime | None = None,

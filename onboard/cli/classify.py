@@ -50,11 +50,25 @@ once a second. A t_s beyond 2100 (4.1e9 s) is refused, naming the row.
 
 Or INPUT is a CAN log: .asc (absolute time stamps), .blf, candump .log,
 .trc, python-can's .csv (told apart by its header "timestamp,arbitration_id,
-..."), .mf4 (pip install 'motoprofile[mf4]'), or a motoprofile .mcap
-recording (a directory of .mcap files is read in name order). Frames are
-decoded with --dbc and mapped to the quantities above with --signals (a TOML
-signal map: quantity -> DBC message and signal, scale, offset); both default
-to the shipped demo bus. Unknown ids, error frames, wrong DLCs and values
+..."), .mf4 bus logging (pip install 'motoprofile[mf4]'), or a motoprofile
+.mcap recording (a directory of .mcap files is read in name order). Frames
+are decoded with --dbc and mapped to the quantities above with --signals (a
+TOML signal map: quantity -> DBC message and signal, scale, offset); both
+default to the shipped demo bus. A log with several buses: --channel N
+reads one (BLF, ASC, TRC: 1 = CAN 1; MF4: its BusChannel; candump: the
+interface name, e.g. can1).
+
+Or INPUT is an MF4 of decoded signals (CANape, INCA, a data logger): then
+--signals is a channel map naming MF4 channels,
+    [signals.speed_mps]
+    channel = "VehSpd"
+    scale = 0.2777777778   # SI = value * scale + offset
+    unit = "km/h"          # optional: the unit the channel must carry
+and where the file states a channel's unit it must fit the scale (km/h needs
+0.27777...). Channels at different rates are resampled like CAN signals.
+
+Every input may be compressed (.gz .bz2 .xz .zst after its own suffix):
+it is read as a stream, never unpacked to disk. Unknown ids, error frames, wrong DLCs and values
 outside the DBC range are counted in the log; a damaged or truncated file is
 read up to the damage and the loss is reported.
 
@@ -110,13 +124,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("input", metavar="INPUT",
-                   help="decoded-signal CSV or CAN log (.asc .blf .log .trc .csv .mf4 .mcap)")
+                   help="decoded-signal CSV or MF4, or CAN log (.asc .blf .log .trc .csv .mf4 "
+                        ".mcap), each optionally .gz .bz2 .xz .zst")
     p.add_argument("-o", "--output", metavar="OUT.json",
                    help="where to write the classified log (default: INPUT with the "
                         "suffix .classified.json); the folder must exist. Several rides "
                         "in INPUT: OUT.ride-1.json, OUT.ride-2.json, ...")
     add_vehicle_argument(p)
     add_can_arguments(p)
+    p.add_argument("--channel", metavar="N",
+                   help="read only this bus of a multi-bus CAN log: BLF, ASC, TRC 1 = CAN 1; "
+                        "MF4 its BusChannel; candump the interface name (can1)")
     add_vehicle_id_argument(p)
     p.add_argument("--start-time", metavar="ISO8601",
                    help="UTC time of the first sample; default: t_s itself when it "
@@ -164,8 +182,8 @@ def run(args: argparse.Namespace) -> int:
     plot = (check_output(args.plot, "--plot", [src], [("-o", out)]) if args.plot else None)
     start = parse_utc(args.start_time) if args.start_time else None
 
-    from onboard.can.formats import is_can_log
     from onboard.classified_log import summarise
+    from onboard.errors import ConfigError
     from onboard.pipeline import RideSettings
     from onboard.roughness import RoughnessConfig
 
@@ -173,7 +191,13 @@ def run(args: argparse.Namespace) -> int:
     settings = RideSettings(roughness=RoughnessConfig(window_s=args.window_s),
                             curves=_curve_config(args, vehicle))
     notes: list[str] = []
-    if src.is_dir() or is_can_log(src):
+    kind = input_kind(src, args.signals)
+    if kind != "can" and args.channel is not None:
+        raise ConfigError(f"--channel {args.channel}: {src} holds decoded signals, not the "
+                          "frames of a bus; leave --channel out")
+    if kind == "mf4":
+        rides = _classify_mf4(src, args, vehicle, settings, start, notes)
+    elif kind == "can":
         rides = _classify_can_log(src, args, vehicle, settings, start, notes)
     else:
         rides = _classify_csv(src, args, vehicle, settings, start, notes)
@@ -197,6 +221,28 @@ def run(args: argparse.Namespace) -> int:
         print("wrote " + (" and ".join(files) if len(files) <= 2 else ", ".join(files)))
     sys.stdout.flush()
     return 0
+
+
+def input_kind(src: Path, signals: str | None) -> str:
+    """How ``src`` is read: ``"can"`` (frames: a CAN log or a folder of recordings),
+    ``"mf4"`` (decoded-signal MF4) or ``"csv"`` (decoded-signal CSV)."""
+    from onboard.can.formats import is_can_log
+    from onboard.compression import split_suffix
+    from onboard.errors import ConfigError
+
+    if src.is_dir():
+        return "can"
+    if split_suffix(src)[0] == ".mf4":
+        from onboard.can.mf4 import is_bus_logging, is_channel_map
+
+        if signals and is_channel_map(signals):
+            return "mf4"
+        if is_bus_logging(src):
+            return "can"
+        raise ConfigError(f"{src}: this MF4 holds decoded signals, not CAN frames; give "
+                          "--signals with a channel map ([signals.speed_mps] channel = "
+                          "\"<MF4 channel>\", scale, offset; see onboard classify --help)")
+    return "can" if is_can_log(src) else "csv"
 
 
 def _curve_config(args: argparse.Namespace, vehicle: Vehicle) -> CurveDetectorConfig:
@@ -335,7 +381,37 @@ def _classify_can_log(src: Path, args: argparse.Namespace, vehicle: Vehicle,
         return session
 
     result = classify_can_files(files, make_session, smap, db, ride_gap_s=args.ride_gap_s,
-                                source=src)
+                                source=src, channel=args.channel)
+    notes.extend(result.notes)
+    rides = result.rides
+    last = rides[-1]
+    t_end = last.ride_start_s + last.log.duration_s
+    starts = _start_times(start, src, [r.ride_start_s for r in rides], t_end, notes)
+    return [ride.log if t == ride.log.start_time else
+            _with_start(ride.log, t, args.vehicle_id, _ride_digest(digest, ride.index))
+            for ride, t in zip(rides, starts, strict=True)]
+
+
+def _classify_mf4(src: Path, args: argparse.Namespace, vehicle: Vehicle,
+                  settings: RideSettings, start: datetime | None,
+                  notes: list[str]) -> list[ClassifiedLog]:
+    from onboard.can.files import classify_decoded_mf4
+    from onboard.can.mf4 import load_channel_map
+    from onboard.can.session import RideSession
+
+    cmap = load_channel_map(args.signals)
+    digest = _file_digest([src])
+    made: list[RideSession] = []
+
+    def make_session() -> RideSession:
+        session = RideSession(None, cmap, vehicle, fs_hz=args.fs_hz, max_gap_s=args.max_gap_s,
+                              vehicle_id=args.vehicle_id,
+                              source_digest=_ride_digest(digest, len(made)),
+                              settings=settings, max_jump_s=args.ride_gap_s)
+        made.append(session)
+        return session
+
+    result = classify_decoded_mf4(src, cmap, make_session, ride_gap_s=args.ride_gap_s)
     notes.extend(result.notes)
     rides = result.rides
     last = rides[-1]
