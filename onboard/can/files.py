@@ -207,9 +207,12 @@ def classify_decoded_mf4(path: Path, cmap: ChannelMap, make_session: Callable[[]
 
     Rides are cut on the speed channel's time stamps by the rules of
     :mod:`onboard.rides` (a glitched stamp is dropped and counted as
-    ``speed_mps/time_jump``); every channel's samples go to the ride whose
-    time they fall in, and are pushed in ``window_s`` of time at a time,
-    so each quantity is resampled at its own rate.
+    ``read/speed_mps/time_jump``); every channel's samples go to the ride
+    whose span of speed stamps (a second either side) they fall in, and are
+    pushed ``window_s`` of time at a time (only windows that hold samples),
+    so each quantity is resampled at its own rate. A stamp that is not
+    finite, goes back in its channel or falls in no ride is dropped and
+    counted as ``read/<quantity>/bad_time`` in the first ride's log.
     """
     from onboard.can.mf4 import read_mf4_signals
     from onboard.rides import ride_bounds, split_rides
@@ -218,47 +221,72 @@ def classify_decoded_mf4(path: Path, cmap: ChannelMap, make_session: Callable[[]
     out = CanRides(notes=list(got.notes))
     t_speed, _ = got.samples["speed_mps"]
     split = split_rides(t_speed, ride_gap_s)
-    keep = ~split.glitch
+    keep = ~split.glitch & np.isfinite(t_speed)
     bounds = ride_bounds(split)
-    starts = np.array([float(np.nanmin(t_speed[a:b][keep[a:b]])) if keep[a:b].any()
-                       else float(t_speed[a]) for a, b in bounds])
-    samples = dict(got.samples)
-    samples["speed_mps"] = (t_speed[keep], samples["speed_mps"][1][keep])
+    # Each ride spans its speed stamps; the other channels' samples are taken
+    # within that span (and a second either side), so one wild stamp in another
+    # channel neither makes a ride of its own nor a span of years to step through.
+    spans = [(float(np.min(t_speed[a:b][keep[a:b]])), float(np.max(t_speed[a:b][keep[a:b]])))
+             for a, b in bounds if keep[a:b].any()]
+    samples = {q: _ordered(t, v) for q, (t, v) in got.samples.items() if q != "speed_mps"}
+    samples["speed_mps"] = _ordered(t_speed[keep], got.samples["speed_mps"][1][keep])
+    # Stamps that are not finite, go back, or fall in no ride's span: counted.
+    dropped = {q: int(got.samples[q][0].size) for q in samples}
+    dropped["speed_mps"] -= int(np.count_nonzero(split.glitch))
+    parts = []
+    for lo, hi in spans:
+        part = {}
+        for q, (t, v) in samples.items():
+            inside = (t >= lo - 1.0) & (t <= hi + 1.0)
+            part[q] = (t[inside], v[inside])
+            dropped[q] -= int(np.count_nonzero(inside))
+        parts.append(part)
     problems: list[str] = []
-    for k in range(len(bounds)):
-        lo = starts[k]
-        hi = starts[k + 1] if k + 1 < len(bounds) else np.inf
+    for k, ((lo, _hi), part) in enumerate(zip(spans, parts, strict=True)):
         session = make_session()
-        part = {q: (t[(t >= lo) & (t < hi)], v[(t >= lo) & (t < hi)]) if len(bounds) > 1
-                else (t, v) for q, (t, v) in samples.items()}
         n = sum(t.size for t, _ in part.values())
         out.frames += n
-        t_all = [t for t, _ in part.values() if t.size]
-        if t_all:
-            t0 = min(float(t[0]) for t in t_all)
-            t1 = max(float(t[-1]) for t in t_all)
-            for w in np.arange(t0, t1 + window_s, window_s):
-                session.push_samples({q: (t[(t >= w) & (t < w + window_s)],
-                                          v[(t >= w) & (t < w + window_s)])
-                                      for q, (t, v) in part.items()})
+        # Pushed window by window of time, only the windows that hold samples.
+        stamps = np.concatenate([t for t, _ in part.values()])
+        for w in np.unique(np.floor((stamps - lo) / window_s)):
+            a, b = lo + w * window_s, lo + (w + 1) * window_s
+            session.push_samples({q: (t[(t >= a) & (t < b)], v[(t >= a) & (t < b)])
+                                  for q, (t, v) in part.items()})
         missing = [q for q in session.missing_quantities() if q in CANONICAL]
         if missing:
             problems.append(f"no valid samples of {', '.join(missing)} (channels "
                             f"{', '.join(repr(cmap.ref(q).channel) for q in missing)})")
             continue
-        counts = {"speed_mps/time_jump": int(np.count_nonzero(split.glitch))} if (
-            k == 0 and split.glitch.any()) else {}
+        counts: dict[str, int] = {}
+        if k == 0:
+            if split.glitch.any():
+                counts["read/speed_mps/time_jump"] = int(np.count_nonzero(split.glitch))
+            counts.update({f"read/{q}/bad_time": c for q, c in dropped.items() if c})
         log = session.finish(source_counts=counts)
         t_start = session.ride_start_s
         out.rides.append(CanRide(k, log, t_start if t_start is not None else 0.0, n))
     out.skipped = len(problems)
     if not out.rides:
         raise SignalError(f"{path}: {problems[0] if problems else 'no samples'}")
-    if len(bounds) > 1:
-        out.notes.append(f"{len(bounds)} rides (samples more than {ride_gap_s:g} s apart start "
+    if len(spans) > 1:
+        out.notes.append(f"{len(spans)} rides (samples more than {ride_gap_s:g} s apart start "
                          f"a new one): {len(out.rides)} used")
     out.notes.extend(f"skipped a ride: {p}" for p in problems[:5])
     return out
+
+
+def _ordered(t_s: np.ndarray, value: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A channel's samples with finite time stamps, each later than all before it
+    (a stamp that goes back is dropped, as a CAN log's are)."""
+    t = np.asarray(t_s, dtype=np.float64)
+    v = np.asarray(value, dtype=np.float64)
+    ok = np.isfinite(t)
+    t, v = t[ok], v[ok]
+    if t.size > 1:
+        prior = np.maximum.accumulate(np.concatenate(([-np.inf], t[:-1])))
+        later = t > prior
+        t, v = t[later], v[later]
+    return t, v
 
 
 def _valid_times(batch: FrameBatch, ride: _Ride) -> FrameBatch:

@@ -131,7 +131,10 @@ class FrameReader(ABC):
 
     def _refuse(self, exc: BaseException) -> NoReturn:
         """The file cannot be opened as its format: say why in one line (a compressed
-        stream damaged before the format's header: that)."""
+        stream damaged before the format's header: that; a missing package or option,
+        the ConfigError that says what to install or change)."""
+        if isinstance(exc, ConfigError):
+            raise exc
         raw = getattr(self, "_raw", None)
         if raw is not None and raw.damage is not None:
             raise InputError(f"{self.path}: the {self.compression_name} stream is damaged after "

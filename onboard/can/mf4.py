@@ -43,10 +43,14 @@ Imports the standard library, numpy, asammdf (when reading),
 
 from __future__ import annotations
 
+import contextlib
 import difflib
+import gc
 import io
 import math
+import sys
 import tomllib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -244,11 +248,33 @@ def open_mdf(path: str | Path) -> Any:
             raise InputError(f"{p}: the compressed stream is damaged after {raw.bytes_read} "
                              f"bytes ({type(raw.damage).__name__}); an MF4 is read whole, "
                              "so the file cannot be used: recompress it from the original")
+    with _quiet_half_built_mdf():
+        try:
+            return MDF(source)
+        except Exception as exc:  # asammdf raises many types for a file that is no MDF
+            why = f"{type(exc).__name__}: {excerpt(str(exc), 100)}"
+        gc.collect()  # the half-built MDF4 goes now, while its __del__ is quieted
+    raise InputError(f"{p}: not a readable ASAM MDF file ({why})")
+
+
+@contextlib.contextmanager
+def _quiet_half_built_mdf() -> Iterator[None]:
+    """asammdf's ``MDF4.__del__`` fails on an object whose opening failed (it has no
+    ``_file`` yet) and Python prints that as "Exception ignored in ..." with a
+    traceback; swallow exactly that one, pass everything else on."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable: Any) -> None:
+        if (isinstance(unraisable.exc_value, AttributeError)
+                and str(getattr(unraisable.object, "__module__", "")).startswith("asammdf")):
+            return
+        previous(unraisable)
+
+    sys.unraisablehook = hook
     try:
-        return MDF(source)
-    except Exception as exc:  # asammdf raises many types for a file that is no MDF
-        raise InputError(f"{p}: not a readable ASAM MDF file ({type(exc).__name__}: "
-                         f"{excerpt(str(exc), 100)})") from None
+        yield
+    finally:
+        sys.unraisablehook = previous
 
 
 def is_bus_logging(path: str | Path) -> bool:

@@ -221,3 +221,18 @@ def test_asc_end_triggerblock_without_newline_is_complete(tmp_path: Path, frames
     got, reader = read_all(path)
     assert len(got) == len(frames)
     assert reader.counts == {} and reader.errors == []
+
+
+def test_zst_without_zstandard_says_which_extra(tmp_path: Path, frames, monkeypatch) -> None:
+    # zstandard is an optional extra (motoprofile[zstd]): without it a .zst is refused
+    # with what to install, and the other compressions still read.
+    import sys
+
+    path = write(tmp_path / "ride.blf", frames)
+    packed = tmp_path / "ride.blf.zst"
+    packed.write_bytes(COMPRESS[".zst"](path.read_bytes()))
+    (tmp_path / "ride.blf.gz").write_bytes(gzip.compress(path.read_bytes()))
+    monkeypatch.setitem(sys.modules, "zstandard", None)
+    with pytest.raises(ConfigError, match=r"pip install 'motoprofile\[zstd\]'"):
+        read_all(packed)
+    assert len(read_all(tmp_path / "ride.blf.gz")[0]) == len(frames)

@@ -25,7 +25,7 @@ from onboard.can.mf4 import (  # noqa: E402
     load_channel_map,
 )
 from onboard.can.session import RideSession  # noqa: E402
-from onboard.errors import ConfigError, SignalError  # noqa: E402
+from onboard.errors import ConfigError, InputError, SignalError  # noqa: E402
 from onboard.pipeline import classify_signals  # noqa: E402
 
 START = datetime(2026, 5, 1, 8, 30, tzinfo=UTC)
@@ -197,3 +197,104 @@ def test_cli_classifies_a_decoded_mf4_and_refuses_without_a_channel_map(tmp_path
     assert bad.returncode == 2
     assert "holds decoded signals, not CAN frames" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and "Traceback" not in bad.stderr
+
+
+# -- bad input (issue 18 "Bad input") --------------------------------------------------
+
+def _with_stamps(path: Path, src: Path, name: str, change) -> Path:
+    """A copy of ``src`` with the time stamps of channel ``name`` changed by ``change``."""
+    one = MDF(src)
+    out = MDF(version="4.10")
+    out.header.start_time = START
+    for ch in RATES_HZ:
+        sig = one.get(ch)
+        t = sig.timestamps.copy()
+        if ch == name:
+            change(t)
+        out.append([Signal(sig.samples, t, name=ch, unit=sig.unit)])
+    out.save(path, overwrite=True)
+    one.close()
+    return path
+
+
+def test_a_wild_stamp_in_one_channel_is_counted_not_stepped_through(tmp_path: Path,
+                                                                    short_ride,
+                                                                    vehicle) -> None:
+    # One travel sample stamped 30 years on: before, the classifier stepped through
+    # every 60 s window up to it (it hung); now it is dropped and counted.
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    src = write_mf4(tmp_path / "ride.mf4", short_ride)
+
+    def wild(t):
+        t[-1] = 1e9
+
+    path = _with_stamps(tmp_path / "wild.mf4", src, "SuspTravelF", wild)
+    result = _classify(path, cmap, vehicle)
+    assert len(result.rides) == 1
+    log = result.rides[0].log
+    assert log.rejected_frames.get("read/susp_front_m/bad_time") == 1
+    assert _classes(log) == _classes(_classify(src, cmap, vehicle).rides[0].log)
+
+
+def test_stamps_that_go_back_are_dropped_and_counted(tmp_path: Path, short_ride,
+                                                     vehicle) -> None:
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    src = write_mf4(tmp_path / "ride.mf4", short_ride)
+
+    def back(t):
+        t[1000:1010] = t[1000:1010] - 5.0
+        t[2000] = np.nan
+
+    path = _with_stamps(tmp_path / "back.mf4", src, "SuspTravelR", back)
+    log = _classify(path, cmap, vehicle).rides[0].log
+    assert log.rejected_frames.get("read/susp_rear_m/bad_time") == 11
+
+
+def test_a_truncated_mf4_is_refused_in_one_line(tmp_path: Path, short_ride, vehicle) -> None:
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    src = write_mf4(tmp_path / "ride.mf4", short_ride)
+    cut = tmp_path / "cut.mf4"
+    cut.write_bytes(src.read_bytes()[:200])
+    with pytest.raises(InputError, match=r"cut.mf4: not a readable ASAM MDF file"):
+        _classify(cut, cmap, vehicle)
+    # asammdf's __del__ of the half-opened file used to print a traceback (fuzz finding).
+    got = _cli("cut.mf4", "--signals", "map.toml", "-o", "x.json", cwd=tmp_path)
+    assert got.returncode == 2
+    assert got.stderr.strip().splitlines() == [
+        "motoprofile: error: cut.mf4: not a readable ASAM MDF file (ValueError: "
+        "'seek out of range')"]
+
+
+def test_a_damaged_compressed_mf4_says_it_cannot_be_used(tmp_path: Path, short_ride,
+                                                         vehicle) -> None:
+    # An MF4 is read whole (asammdf seeks), so unlike a frame log it cannot be used up
+    # to the damage: the message says so and where the stream broke.
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    src = write_mf4(tmp_path / "ride.mf4", short_ride)
+    packed = gzip.compress(src.read_bytes())
+    bad = tmp_path / "ride.mf4.gz"
+    bad.write_bytes(packed[:len(packed) // 2])
+    with pytest.raises(InputError, match=r"compressed stream is damaged after \d+ bytes"):
+        _classify(bad, cmap, vehicle)
+
+
+def test_a_text_channel_is_refused(tmp_path: Path, short_ride, vehicle) -> None:
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    src = MDF(write_mf4(tmp_path / "ride.mf4", short_ride))
+    out = MDF(version="4.10")
+    out.header.start_time = START
+    for ch in RATES_HZ:
+        sig = src.get(ch)
+        samples = (np.array([b"fast"] * sig.samples.size) if ch == "VehSpd"
+                   else sig.samples)
+        out.append([Signal(samples, sig.timestamps, name=ch,
+                           unit="" if ch == "VehSpd" else sig.unit,
+                           encoding="utf-8" if ch == "VehSpd" else None)])
+    out.save(tmp_path / "text.mf4", overwrite=True)
+    with pytest.raises(SignalError, match=r"'VehSpd' holds .* values, not numbers"):
+        _classify(tmp_path / "text.mf4", cmap, vehicle)

@@ -3,12 +3,15 @@
 Issue 15: "a fuzz test of onboard classify on mutated CSV and CAN logs, each
 case run in a subprocess with a time and memory limit (resource.setrlimit),
 that asserts no traceback, no hang, no OOM". Every case is a valid log of a
-short simulated ride (decoded CSV, BLF, ASC, candump, TRC, MCAP) with one or
-more seeded mutations (byte flips, cuts, duplicated or dropped lines and
-blocks, binary garbage, extreme or non-numeric values, time stamps scaled or
-shifted by a week); the result must be exit 0 with logs the fleet's
-validator accepts, or exit 2 with exactly one line. The counts are printed
-and, with MOTOPROFILE_ARTIFACTS set, written to fuzz-classify.json there.
+short simulated ride (decoded CSV, BLF, ASC, candump, TRC, MCAP; issue 18: a
+decoded-signal MF4 written with asammdf, and compressed logs .blf.gz, .asc.bz2,
+.log.xz, .trc.zst, .mf4.gz) with one or more seeded mutations (byte flips,
+cuts, duplicated or dropped lines and blocks, binary garbage, extreme or
+non-numeric values, time stamps scaled or shifted by a week; a compressed log
+mutated inside and then packed, or packed and then its compressed bytes
+mutated); the result must be exit 0 with logs the fleet's validator accepts,
+or exit 2 with exactly one line. The counts are printed and, with
+MOTOPROFILE_ARTIFACTS set, written to fuzz-classify.json there.
 
 The number of cases per format is ``MOTOPROFILE_FUZZ_CASES`` (default 4,
 so it fits CI); the seed is fixed, so a failure is reproducible by its name.
@@ -16,7 +19,11 @@ so it fits CI); the seed is fixed, so a failure is reproducible by its name.
 
 from __future__ import annotations
 
+import bz2
+import gzip
+import importlib.util
 import json
+import lzma
 import os
 import random
 import re
@@ -28,7 +35,27 @@ import pytest
 from motoprofile.cli import main
 from onboard.classified_log import read_classified_log
 
-FORMATS = (".csv", ".blf", ".asc", ".log", ".trc", ".mcap")
+PLAIN = (".csv", ".blf", ".asc", ".log", ".trc", ".mcap")
+COMPRESSED = (".blf.gz", ".asc.bz2", ".log.xz", ".trc.zst", ".mf4.gz")
+HAVE_MF4 = importlib.util.find_spec("asammdf") is not None
+FORMATS = PLAIN + ((".mf4",) if HAVE_MF4 else ()) + tuple(
+    c for c in COMPRESSED if HAVE_MF4 or not c.startswith(".mf4"))
+#: The channel map of the MF4 seed (CANape's units).
+MF4_MAP = """\
+[signals.speed_mps]
+channel = "VehSpd"
+scale = 0.2777777777777778
+unit = "km/h"
+[signals.susp_front_m]
+channel = "SuspTravelF"
+scale = 0.001
+[signals.susp_rear_m]
+channel = "SuspTravelR"
+scale = 0.001
+[signals.lean_rad]
+channel = "RollAngle"
+scale = 0.017453292519943295
+"""
 CASES = int(os.environ.get("MOTOPROFILE_FUZZ_CASES", "4"))
 _NUMBER = re.compile(rb"-?\d+(\.\d+)?([eE][-+]?\d+)?")
 _EXTREMES = [b"1e300", b"-1e300", b"nan", b"inf", b"-inf", b"0", b"1e15", b"99999999999999999999",
@@ -47,7 +74,57 @@ def seeds(tmp_path_factory) -> dict[str, bytes]:
         assert main(["onboard", "simulate", "--out", str(d / f"ride{suffix}"), "--leg",
                      "150:C:10:40", "--start-time", "2026-05-01T08:30:00Z"]) == 0
         out[suffix] = (d / f"ride{suffix}").read_bytes()
+    if HAVE_MF4:
+        out[".mf4"] = _decoded_mf4(d / "ride.csv", d / "ride.mf4")
     return out
+
+
+def _decoded_mf4(csv: Path, path: Path) -> bytes:
+    """The decoded CSV as an MF4 of physical channels, each at its own rate."""
+    from datetime import UTC, datetime
+
+    import numpy as np
+    from asammdf import MDF, Signal
+
+    rows = np.loadtxt(csv, delimiter=",", skiprows=1)
+    t = rows[:, 0]
+    mdf = MDF(version="4.10")
+    mdf.header.start_time = datetime(2026, 5, 1, 8, 30, tzinfo=UTC)
+    for col, name, factor, unit, step in ((1, "VehSpd", 3.6, "km/h", 4),
+                                          (2, "SuspTravelF", 1e3, "mm", 1),
+                                          (3, "SuspTravelR", 1e3, "mm", 1),
+                                          (4, "RollAngle", 180 / np.pi, "deg", 2)):
+        mdf.append([Signal(rows[::step, col] * factor, t[::step], name=name, unit=unit)])
+    mdf.save(path, overwrite=True)
+    mdf.close()
+    return path.read_bytes()
+
+
+def compress(data: bytes, suffix: str) -> bytes:
+    """``data`` packed as the compression suffix says (.gz .bz2 .xz .zst)."""
+    if suffix == ".gz":
+        return gzip.compress(data)
+    if suffix == ".bz2":
+        return bz2.compress(data)
+    if suffix == ".xz":
+        return lzma.compress(data)
+    import zstandard
+
+    return zstandard.ZstdCompressor().compress(data)
+
+
+def mutate_case(seeds: dict[str, bytes], suffix: str, rng: random.Random
+                ) -> tuple[bytes, list[str]]:
+    """A mutated file of ``suffix``: a compressed one is mutated inside and packed, or
+    packed and then its compressed bytes mutated (flips, cuts, garbage)."""
+    inner, dot, packing = suffix.rpartition(".")
+    if not inner or "." + packing not in (".gz", ".bz2", ".xz", ".zst"):
+        return mutate(seeds[suffix], suffix, rng)
+    if rng.random() < 0.5:
+        data, done = mutate(seeds[inner], inner, rng)
+        return compress(data, dot + packing), [*done, "then packed"]
+    data, done = mutate(compress(seeds[inner], dot + packing), ".bin", rng)
+    return data, ["packed, then", *done]
 
 
 def _lines(data: bytes) -> list[bytes]:
@@ -57,11 +134,12 @@ def _lines(data: bytes) -> list[bytes]:
 def mutate(data: bytes, suffix: str, rng: random.Random) -> tuple[bytes, list[str]]:
     """Apply 1..3 seeded mutations; returns the bytes and what was done."""
     text = suffix in (".csv", ".asc", ".log", ".trc")
+    binary_kinds = ["flip", "field"] if suffix != ".bin" else ["flip", "cut"]
     done: list[str] = []
     for _ in range(rng.randint(1, 3)):
         kind = rng.choice(["flip", "cut", "garbage", "zero", "dup-block"]
                           + (["value", "value", "lines", "time-scale", "time-gap"]
-                             if text else ["flip", "field"]))
+                             if text else binary_kinds))
         n = len(data)
         if n < 16:
             break
@@ -156,13 +234,17 @@ def test_mutated_logs_never_crash_hang_or_exhaust_memory(seeds, tmp_path: Path, 
     def one(case: tuple[str, int]) -> dict:
         suffix, k = case
         rng = random.Random(f"{suffix}-{k}")
-        data, done = mutate(seeds[suffix], suffix, rng)
+        data, done = mutate_case(seeds, suffix, rng)
         d = tmp_path / f"{suffix[1:]}-{k}"
         d.mkdir()
         src = d / f"ride{suffix}"
         src.write_bytes(data)
-        got = limited(["onboard", "classify", str(src), "-o", str(d / "out.json"), "--json"],
-                      cwd=d)
+        extra = []
+        if ".mf4" in suffix:
+            (d / "map.toml").write_text(MF4_MAP)
+            extra = ["--signals", str(d / "map.toml")]
+        got = limited(["onboard", "classify", str(src), "-o", str(d / "out.json"), "--json",
+                       *extra], cwd=d)
         valid = True
         if got.returncode == 0:
             try:
