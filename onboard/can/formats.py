@@ -103,6 +103,7 @@ class FrameReader(ABC):
         self.errors: list[str] = []
         self.counts: dict[str, int] = {}
         self.channels: Counter[str] = Counter()
+        self._raw: DamageTolerantStream | None = None  # a compressed file's stream
         self.frames = 0
         if not self.path.is_file():
             raise InputError(f"{self.path}: no such file")
@@ -150,9 +151,7 @@ class FrameReader(ABC):
     def _select(self, messages: list[can.Message]) -> list[can.Message]:
         """Count the buses of ``messages`` and keep those of :attr:`channel`."""
         raw = list(map(_CHANNEL, messages))
-        labels = dict.fromkeys(raw)
-        for c in labels:
-            labels[c] = self._label(c)
+        labels = {c: self._label(c) for c in dict.fromkeys(raw)}
         named = [labels[c] for c in raw]
         self.channels.update(named)
         if self.channel is None:
@@ -233,7 +232,7 @@ class PythonCanReader(FrameReader):
             raise
 
     def _batches(self) -> Iterator[FrameBatch]:
-        self._raw: DamageTolerantStream | None = None
+        self._raw = None
         try:
             reader = self._open()
         except (ImportError, ModuleNotFoundError) as exc:

@@ -48,7 +48,7 @@ from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import IO, Any, BinaryIO
 
 import numpy as np
 
@@ -401,7 +401,7 @@ class Recording:
 
 
 def _iter_records(path: Path, errors: list[str], counts: dict[str, int],
-                  stream: BinaryIO | None = None) -> Iterator[tuple[str, int, bytes]]:
+                  stream: IO[bytes] | None = None) -> Iterator[tuple[str, int, bytes]]:
     """(topic, log_time ns, data) of every message that can be read, in file order.
 
     ``stream``: read this (e.g. a decompressing stream of ``path``) instead of
@@ -493,7 +493,7 @@ _PAD = bytes(64)
 
 def iter_recording_frames(path: str | Path, errors: list[str], counts: dict[str, int],
                           batch_size: int = 65536,
-                          stream: BinaryIO | None = None) -> Iterator[FrameBatch]:
+                          stream: IO[bytes] | None = None) -> Iterator[FrameBatch]:
     """Frame batches of ``/can/frames`` in one MCAP file, recovering a truncated file.
 
     Problems are appended to ``errors`` (text) and ``counts`` (by reason);

@@ -27,6 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from onboard.can.dbc import SignalMap
 from onboard.can.frames import FrameBatch
 from onboard.can.live import BusReader
 from onboard.can.mcap_format import McapRecorder
@@ -140,6 +141,8 @@ class LiveRunner:
         if not missing:
             return
         self._warned = True
+        if s.decoder is None or not isinstance(s.smap, SignalMap):
+            return  # the live unit decodes frames: always a DBC and its signal map
         ids = {m.name: m.frame_id for m in s.decoder.decoder.db.messages}
         parts = []
         for q in missing:

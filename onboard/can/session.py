@@ -138,7 +138,12 @@ class RideSession:
         self.standstill_end_s = standstill_end_s
         self.max_jump_s = float(max_jump_s)
         self.unit_window_s = float(unit_window_s)
-        self.decoder = QuantityDecoder(db, smap, backend) if db is not None else None
+        self.decoder: QuantityDecoder | None = None
+        if db is not None:
+            if not isinstance(smap, SignalMap):
+                raise ConfigError("a DBC decodes with a DBC signal map (message, signal), "
+                                  "not an MF4 channel map")
+            self.decoder = QuantityDecoder(db, smap, backend)
         names = smap.quantities
         self._resampler = Resampler(
             fs_hz=fs_hz, quantities=names,
@@ -374,7 +379,7 @@ class RideSession:
         except SignalError as exc:
             raise SignalError(f"{exc} (signal map {self.smap.source})") from None
 
-    def _gps(self, samples: dict[str, Any]) -> None:
+    def _gps(self, samples: Mapping[str, Any]) -> None:
         lat, lon = samples.get("lat_deg"), samples.get("lon_deg")
         if lat is None or lon is None or not self.listeners:
             return

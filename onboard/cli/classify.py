@@ -100,6 +100,24 @@ atan(v^2 / (g R)), e.g. 10 m/s on a 40 m radius: 14 deg, 8 m/s on 60 m: 6 deg
 Outputs are checked before anything is read (the folder must exist, the
 input is never overwritten) and written through a temporary file, so an
 interrupted run leaves no half file.
+
+Archives: several INPUTs, a glob ('logs/**/*.mf4') or a folder with -o
+naming a folder classify a batch: every file alone (the same log as
+classifying it alone), folders walked for log suffixes (also compressed),
+outputs mirroring the input tree in OUTDIR (bike-7/0501.blf.gz ->
+OUTDIR/bike-7/0501.blf.gz.classified.json). --executor local:N runs N
+worker processes (each holds one file at a time), dask://HOST:PORT a Dask
+cluster whose workers see the same paths. A progress line with the time
+still to go goes to stderr, a summary (files, hours, km, rejected frames,
+every failure with its reason) to stdout. OUTDIR/.motoprofile-batch.json
+keeps the state: a second run skips every file already done (known by its
+content and the options, so a moved file is still done, an edited one is
+not) and retries the failed ones; a crashed worker's file is retried once
+at once. With --fleet URL --token-file F every new log that moves goes to
+the spool OUTDIR/spool and is uploaded by the uploader of onboard run
+(what is left there: onboard upload --spool OUTDIR/spool). One --signals
+serves the whole batch: classify CAN logs and decoded MF4s in two runs.
+Exit 0: every file done; 1: some failed (listed); 2: the command cannot run.
 """
 
 EPILOG = """\
@@ -116,6 +134,8 @@ examples:
       # the same classes from the CAN log (any DBC with a signal map that fits it)
   motoprofile onboard classify recording/ride-20260501T083000Z-0001.mcap
       # an onboard run recording: writes recording/ride-20260501T083000Z-0001.classified.json
+  motoprofile onboard classify ride.blf ride.csv -o logs --executor local:2
+      # a batch: logs/ride.blf.classified.json and logs/ride.csv.classified.json, a summary
 """
 
 
@@ -123,13 +143,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("classify", help="classify a ride's road roughness and curves",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="INPUT",
+    p.add_argument("input", metavar="INPUT", nargs="+",
                    help="decoded-signal CSV or MF4, or CAN log (.asc .blf .log .trc .csv .mf4 "
-                        ".mcap), each optionally .gz .bz2 .xz .zst")
-    p.add_argument("-o", "--output", metavar="OUT.json",
+                        ".mcap), each optionally .gz .bz2 .xz .zst; several, folders or "
+                        "globs: a batch (see 'Archives' above)")
+    p.add_argument("-o", "--output", metavar="OUT.json|OUTDIR",
                    help="where to write the classified log (default: INPUT with the "
                         "suffix .classified.json); the folder must exist. Several rides "
-                        "in INPUT: OUT.ride-1.json, OUT.ride-2.json, ...")
+                        "in INPUT: OUT.ride-1.json, OUT.ride-2.json, ... A batch: the "
+                        "output folder (made if missing, its parent must exist)")
     add_vehicle_argument(p)
     add_can_arguments(p)
     p.add_argument("--channel", metavar="N",
@@ -165,6 +187,19 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "rides: PNG.ride-1.png, ...")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary on stdout instead of text")
+    b = p.add_argument_group("archives (a batch: several INPUTs, a folder or a glob, -o OUTDIR)")
+    b.add_argument("--executor", metavar="SPEC",
+                   help="where the files are classified: local:N (N worker processes; "
+                        "default local:1), serial (in this process) or dask://HOST:PORT "
+                        "(a Dask scheduler whose workers see the same paths)")
+    b.add_argument("--fleet", metavar="URL",
+                   help="upload every new log to this fleet service, through a spool in "
+                        "OUTDIR/spool and the uploader of onboard run")
+    b.add_argument("--token-file", metavar="FILE",
+                   help="vehicle token for --fleet (motoprofile fleet token create)")
+    b.add_argument("--insecure-http", action="store_true",
+                   help="allow a plain http:// --fleet on another machine")
+    b.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     return p
 
 
@@ -172,8 +207,12 @@ def run(args: argparse.Namespace) -> int:
     from onboard.errors import InputError
     from onboard.outfiles import check_output
 
+    if is_batch(args):
+        from onboard.cli.classify_batch import run_batch_command
+
+        return run_batch_command(args)
     # Everything that can be refused is refused before the (slow) imports and reading.
-    src = Path(args.input)
+    src = Path(args.input[0])
     if not src.exists():
         raise InputError(f"{src}: no such file")
     check_vehicle_id(args.vehicle_id)
@@ -183,11 +222,46 @@ def run(args: argparse.Namespace) -> int:
     start = parse_utc(args.start_time) if args.start_time else None
 
     from onboard.classified_log import summarise
+
+    vehicle = load_vehicle_argument(args)
+    rides, notes = classify_input(src, args, vehicle, start)
+    written = _write(rides, out, plot, [src])
+    if args.json:
+        docs = [summary_json(log, path, png, []) for log, path, png in written]
+        doc = {**docs[0], "notes": notes, "rides": docs}
+        print_json(doc)
+    else:
+        for i, (log, _, _) in enumerate(written):
+            if len(written) > 1:
+                print(f"ride {i + 1} of {len(written)}:")
+            print(summarise(log))
+        for note in notes:
+            print(f"note: {note}")
+        files = [str(p) for _, path, png in written for p in (path, png) if p]
+        print("wrote " + (" and ".join(files) if len(files) <= 2 else ", ".join(files)))
+    sys.stdout.flush()
+    return 0
+
+
+def is_batch(args: argparse.Namespace) -> bool:
+    """Whether the command line asks for a batch: several INPUTs, a glob, a folder with
+    -o naming a folder, or a batch option (--executor, --fleet)."""
+    if len(args.input) > 1 or args.executor or args.fleet or args.token_file:
+        return True
+    src = Path(args.input[0])
+    if not src.exists() and any(c in args.input[0] for c in "*?["):
+        return True
+    out = args.output
+    return src.is_dir() and out is not None and (Path(out).is_dir() or out.endswith("/"))
+
+
+def classify_input(src: Path, args: argparse.Namespace, vehicle: Vehicle,
+                   start: datetime | None) -> tuple[list[ClassifiedLog], list[str]]:
+    """The rides of one input (a file, or a folder of .mcap recordings) and notes."""
     from onboard.errors import ConfigError
     from onboard.pipeline import RideSettings
     from onboard.roughness import RoughnessConfig
 
-    vehicle = load_vehicle_argument(args)
     settings = RideSettings(roughness=RoughnessConfig(window_s=args.window_s),
                             curves=_curve_config(args, vehicle))
     notes: list[str] = []
@@ -205,22 +279,13 @@ def run(args: argparse.Namespace) -> int:
         if not any(r.speed_mps is not None and r.speed_mps >= 2.5 for r in log.seconds):
             notes.append(("the ride" if len(rides) == 1 else f"ride {i + 1}")
                          + " never moves faster than 2.5 m/s: nothing to classify")
-    written = _write(rides, out, plot, [src])
-    if args.json:
-        docs = [summary_json(log, path, png, []) for log, path, png in written]
-        doc = {**docs[0], "notes": notes, "rides": docs}
-        print_json(doc)
-    else:
-        for i, (log, _, _) in enumerate(written):
-            if len(written) > 1:
-                print(f"ride {i + 1} of {len(written)}:")
-            print(summarise(log))
-        for note in notes:
-            print(f"note: {note}")
-        files = [str(p) for _, path, png in written for p in (path, png) if p]
-        print("wrote " + (" and ".join(files) if len(files) <= 2 else ", ".join(files)))
-    sys.stdout.flush()
-    return 0
+    return rides, notes
+
+
+def write_rides(rides: list[ClassifiedLog], out: Path,
+                inputs: list[Path]) -> list[tuple[ClassifiedLog, Path, Path | None]]:
+    """Write every ride's log atomically (several rides: numbered names)."""
+    return _write(rides, out, None, inputs)
 
 
 def input_kind(src: Path, signals: str | None) -> str:

@@ -85,12 +85,18 @@ def test_simulate_and_classify_examples_do_what_the_help_says(tmp_path: Path, ca
                  "--start-time", "2026-05-01T08:30:00Z"]) == 0
     capsys.readouterr()
     examples = help_examples("classify", capsys)
-    assert len(examples) == 5
+    assert len(examples) == 6
     for argv, claim in examples:
         for stale in Path().glob("*.json"):
             stale.unlink()
         assert main(argv) == 0, argv
         stdout = capsys.readouterr().out
+        if "a batch: " in claim:  # issue 18: every file's log, and the summary table
+            said = claim.split("a batch: ")[1].split(", a summary")[0].split(" and ")
+            assert "files classified                       2" in stdout
+            for written in map(Path, said):
+                assert {"B", "C", "D"} <= _classes(written), written
+            continue
         if "-o" in argv:
             written = Path(argv[argv.index("-o") + 1])
         else:
