@@ -18,7 +18,8 @@ saying what to do) from one that cannot be opened yet (retried). The consumer ta
 whole batches with :meth:`BusReader.get_batch`.
 
 On ``socketcan`` the bus is python-can's SocketcanBus with three additions
-(:class:`SocketcanRxBus`): a large kernel receive buffer (``rcvbuf_bytes``,
+(:class:`onboard.can.pycan_adapter.SocketcanRxBus`, where python-can's
+internals are as that adapter was checked against): a large kernel receive buffer (``rcvbuf_bytes``,
 default :data:`DEFAULT_RCVBUF_BYTES`; the kernel's default holds only a few
 hundred frames), the kernel's count of frames it dropped because that buffer
 was full (``SO_RXQ_OVFL``, :attr:`SocketcanRxBus.kernel_dropped`, added to
@@ -30,27 +31,36 @@ socketcan) that pass exactly the messages a signal map needs.
 :func:`af_can_available` tells whether this kernel has SocketCAN (tests skip
 with its reason where it does not).
 
-Imports the standard library, python-can and :mod:`onboard.can.frames`.
+Without ``--bus``, :func:`bus_from_config` takes python-can's own
+configuration as ``can.Bus()`` does (``CAN_INTERFACE``, ``CAN_CHANNEL``,
+``CAN_BITRATE``, the files ``~/can.conf``, ``/etc/can.conf``, ``~/.can``,
+``~/.canrc``, and ``can.ini`` on Windows; ``can.util.load_config``).
+
+Only public python-can API is used here; the two overrides of python-can's
+internals live in :mod:`onboard.can.pycan_adapter`.
+
+Imports the standard library, python-can and :mod:`onboard.can` modules.
 """
 
 from __future__ import annotations
 
 import errno
 import queue
-import select
 import socket
-import struct
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import can
-from can.interfaces.socketcan import SocketcanBus
-from can.interfaces.socketcan.socketcan import dissect_can_frame
 
 from onboard.can.frames import FrameBatch, empty_batch, frames_from_messages
+from onboard.can.pycan_adapter import (
+    DEFAULT_RCVBUF_BYTES,
+    SocketcanRxBus,
+    loopback_multicast_bus,
+    socketcan_bus,
+)
 from onboard.can.quiet import capture_can_logs
 from onboard.errors import ConfigError, excerpt
 
@@ -60,29 +70,11 @@ __all__ = [
     "BusReader",
     "SocketcanRxBus",
     "af_can_available",
+    "bus_from_config",
     "can_filters_for",
     "open_bus",
     "parse_bus_spec",
 ]
-
-#: Kernel receive buffer asked for on socketcan, bytes. A CAN frame costs
-#: about 770 bytes of buffer (the 212992-byte default holds ~278 frames), so
-#: this holds ~10,000 frames: several seconds of a full 500 kbit/s bus.
-DEFAULT_RCVBUF_BYTES = 8 * 2**20
-
-# Linux socket option numbers (asm-generic/socket.h) that Python's socket
-# module does not export.
-_SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
-_SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)
-_SO_TIMESTAMPNS = 35
-_IFF_UP = 0x1
-_CANFD_MTU = 72
-_CAN_EFF_FLAG, _CAN_RTR_FLAG, _CAN_ERR_FLAG = 0x80000000, 0x40000000, 0x20000000
-_TIMESPEC = struct.Struct("@ll")
-_OVFL = struct.Struct("@I")
-_ANCILLARY_BYTES = socket.CMSG_SPACE(_TIMESPEC.size) + socket.CMSG_SPACE(_OVFL.size) if hasattr(
-    socket, "CMSG_SPACE") else 0
-
 
 def can_filters_for(db: Any, smap: Any) -> list[dict[str, Any]]:
     """python-can ``can_filters`` that pass exactly the messages ``smap`` needs.
@@ -112,6 +104,41 @@ def parse_bus_spec(spec: str) -> tuple[str, str | None]:
     return interface, channel or None
 
 
+def bus_from_config(options: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
+    """The bus python-can's own configuration names, as ``can.Bus()`` reads it:
+    ``("INTERFACE:CHANNEL", the other keywords)``; ``options`` (``--bus-option``)
+    win over the configuration's.
+
+    Raises :class:`ConfigError` when nothing names an interface, or the
+    configuration names one python-can does not know.
+    """
+    given = dict(options or {})
+    given.pop("loopback", None)
+    nothing = ConfigError("no --bus and no bus in python-can's configuration: give --bus "
+                          "INTERFACE:CHANNEL (e.g. socketcan:can0), or set CAN_INTERFACE and "
+                          "CAN_CHANNEL (or interface/channel in ~/.canrc [default])")
+    try:
+        config = dict(can.util.load_config(config=given))
+    except (can.CanInterfaceNotImplementedError, ValueError) as exc:
+        # python-can refuses "no interface" the way it refuses an unknown one.
+        named = (can.rc.get("interface") or can.util.load_environment_config().get("interface")
+                 or can.util.load_file_config().get("interface"))
+        if not named:
+            raise nothing from None
+        raise ConfigError(f"python-can's configuration (CAN_INTERFACE, ~/.canrc, ...) names "
+                          f"the interface {named!r}: {excerpt(str(exc), 160)}; known: "
+                          f"{', '.join(sorted(can.VALID_INTERFACES))}; fix it or give --bus "
+                          "INTERFACE:CHANNEL") from None
+    interface = config.pop("interface", None)
+    channel = config.pop("channel", None)
+    if not interface:
+        raise nothing
+    spec = f"{interface}:{'' if channel is None else channel}"
+    parse_bus_spec(spec)
+    rest = {k: v for k, v in config.items() if k not in given}
+    return spec, rest
+
+
 def af_can_available() -> tuple[bool, str]:
     """(True, "") if a raw CAN socket can be opened, else (False, why not)."""
     family = getattr(socket, "AF_CAN", None)
@@ -124,124 +151,6 @@ def af_can_available() -> tuple[bool, str]:
         return False, f"the kernel has no AF_CAN sockets ({name}: {exc.strerror})"
     s.close()
     return True, ""
-
-
-def _loopback_multicast_bus(channel: str | None, **kwargs: Any) -> can.BusABC:
-    """python-can's UdpMulticastBus bound to the loopback interface only (IPv4)."""
-    from can.interfaces.udp_multicast import UdpMulticastBus
-    from can.interfaces.udp_multicast.bus import GeneralPurposeUdpMulticastBus
-
-    group = channel or UdpMulticastBus.DEFAULT_GROUP_IPv4
-    try:
-        socket.inet_aton(group)
-    except OSError:
-        raise ConfigError(f"udp_multicast loopback needs an IPv4 group, got {group!r}") from None
-
-    class _Loopback(GeneralPurposeUdpMulticastBus):
-        def _create_socket(self, address_family: socket.AddressFamily) -> socket.socket:
-            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            try:
-                lo = socket.inet_aton("127.0.0.1")
-                sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, lo)
-                sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
-                sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-                sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-                sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
-                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 2**20)
-                sock.bind(("", self.port))
-                sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
-                                socket.inet_aton(self.group) + lo)
-            except OSError as exc:
-                sock.close()
-                raise can.CanInitializationError(f"loopback multicast: {exc}") from exc
-            return sock
-
-    class _Bus(UdpMulticastBus):
-        # python-can builds its socket in __init__; this replaces only that
-        # part (the attribute names are python-can 4.x's, checked by a test).
-        def __init__(self, channel: str, port: int = 43113, fd: bool = True,
-                     **kw: Any) -> None:
-            from can.interfaces.udp_multicast.utils import is_msgpack_installed
-
-            is_msgpack_installed()
-            can.BusABC.__init__(self, channel, **kw)
-            self._multicast = _Loopback(channel, port, 0)
-            self._can_protocol = can.CanProtocol.CAN_FD if fd else can.CanProtocol.CAN_20
-
-    return _Bus(group, **kwargs)
-
-
-class SocketcanRxBus(SocketcanBus):
-    """python-can's SocketcanBus with a sized receive buffer and the kernel's drop count.
-
-    ``rcvbuf_bytes``: receive buffer asked for, bytes (``SO_RCVBUFFORCE`` as
-    root, else ``SO_RCVBUF``, which ``net.core.rmem_max`` caps); the kernel's
-    figure, which counts its overhead, is :attr:`rcvbuf_bytes`.
-    :attr:`kernel_dropped`: frames the kernel dropped on this socket because
-    the buffer was full (``SO_RXQ_OVFL``; known when the next frame arrives).
-    Opening an interface that exists but is down raises ``OSError``
-    (``ENETDOWN``): a socket bound to it would receive nothing.
-    """
-
-    def __init__(self, channel: str = "", *, rcvbuf_bytes: int = DEFAULT_RCVBUF_BYTES,
-                 **kwargs: Any) -> None:
-        super().__init__(channel=channel, **kwargs)
-        try:
-            if channel and not _interface_up(channel):
-                raise OSError(errno.ENETDOWN, f"interface {channel} is down "
-                              f"(bring it up: ip link set {channel} up)")
-            sock = self.socket
-            try:
-                sock.setsockopt(socket.SOL_SOCKET, _SO_RCVBUFFORCE, int(rcvbuf_bytes))
-            except PermissionError:
-                # Not root: the unprivileged option, capped by net.core.rmem_max.
-                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, int(rcvbuf_bytes))
-            sock.setsockopt(socket.SOL_SOCKET, _SO_RXQ_OVFL, 1)
-        except BaseException:
-            self.shutdown()
-            raise
-        self.rcvbuf_bytes = sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
-        self.kernel_dropped = 0
-
-    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
-        # python-can's own receive accepts only the time stamp as ancillary
-        # data; this one also reads the drop counter that SO_RXQ_OVFL adds.
-        try:
-            ready, _, _ = select.select([self.socket], [], [], timeout)
-            if not ready:
-                return None, self._is_filtered
-            cf, ancillary, msg_flags, addr = self.socket.recvmsg(_CANFD_MTU, _ANCILLARY_BYTES)
-        except OSError as exc:
-            raise can.CanOperationError(f"Failed to receive: {exc.strerror}",
-                                        exc.errno) from exc
-        stamp = 0.0
-        for level, kind, data in ancillary:
-            if level != socket.SOL_SOCKET:
-                continue
-            if kind == _SO_TIMESTAMPNS:
-                sec, nsec = _TIMESPEC.unpack_from(data)
-                stamp = sec + nsec * 1e-9
-            elif kind == _SO_RXQ_OVFL:
-                self.kernel_dropped = _OVFL.unpack_from(data)[0]
-        can_id, dlc, flags, payload = dissect_can_frame(cf)
-        ext = bool(can_id & _CAN_EFF_FLAG)
-        msg = can.Message(
-            timestamp=stamp, channel=self.channel or (addr[0] if addr else None),
-            arbitration_id=can_id & (0x1FFFFFFF if ext else 0x7FF), is_extended_id=ext,
-            is_remote_frame=bool(can_id & _CAN_RTR_FLAG),
-            is_error_frame=bool(can_id & _CAN_ERR_FLAG), is_fd=len(cf) == _CANFD_MTU,
-            is_rx=not msg_flags & socket.MSG_DONTROUTE, bitrate_switch=bool(flags & 0x01),
-            error_state_indicator=bool(flags & 0x02), dlc=dlc, data=payload)
-        return msg, self._is_filtered
-
-
-def _interface_up(name: str) -> bool:
-    """Whether network interface ``name`` is administratively up (True if unknown)."""
-    try:
-        flags = Path(f"/sys/class/net/{name}/flags").read_text()
-    except OSError:
-        return True
-    return bool(int(flags, 16) & _IFF_UP)
 
 
 #: ``errno`` of an open that no retry can fix: no AF_CAN in the kernel, no
@@ -279,9 +188,9 @@ def open_bus(spec: str, options: dict[str, Any] | None = None) -> can.BusABC:
     with capture_can_logs() as logged:
         try:
             if loopback:
-                return _loopback_multicast_bus(channel, **opts)
+                return loopback_multicast_bus(channel, **opts)
             if interface == "socketcan":
-                return SocketcanRxBus(channel or "", **opts)
+                return socketcan_bus(channel or "", **opts)
             return can.Bus(interface=interface, channel=channel, **opts)
         except ConfigError:
             raise

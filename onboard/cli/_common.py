@@ -103,12 +103,14 @@ def load_can_arguments(args: argparse.Namespace) -> tuple[Any, SignalMap]:
 
 
 def add_bus_arguments(parser: argparse.ArgumentParser, required: bool = False,
-                      group: Any = None) -> None:
-    """``--bus INTERFACE:CHANNEL`` (into ``group`` if given) and ``--bus-option KEY=VALUE``."""
+                      group: Any = None, default: str = "") -> None:
+    """``--bus INTERFACE:CHANNEL`` (into ``group`` if given) and ``--bus-option KEY=VALUE``;
+    ``default``: what an absent --bus means, for its help."""
     (group or parser).add_argument(
         "--bus", metavar="INTERFACE:CHANNEL", required=required,
         help="any python-can interface and channel, e.g. socketcan:can0, virtual:demo, "
-             "udp_multicast:239.74.163.2, pcan:PCAN_USBBUS1")
+             "udp_multicast:239.74.163.2, pcan:PCAN_USBBUS1" + (f"; {default}" if default
+                                                                else ""))
     parser.add_argument(
         "--bus-option", metavar="KEY=VALUE", action="append", default=[],
         help="extra keyword for python-can's Bus (repeatable), e.g. bitrate=500000; "

@@ -22,7 +22,10 @@ from onboard.cli._common import (
 )
 
 DESCRIPTION = """\
-Attach to a CAN bus through any python-can interface, decode the frames with
+Attach to a CAN bus through any python-can interface (--bus, or without it
+python-can's own configuration as can.Bus() reads it: CAN_INTERFACE,
+CAN_CHANNEL, CAN_BITRATE, ~/.canrc, ~/can.conf, /etc/can.conf, can.ini on
+Windows; --bus-option keywords win over it), decode the frames with
 --dbc and --signals, classify the road roughness (ISO 8608) and the curves
 every second while riding, record everything to MCAP, and at the end of a
 ride write the classified log into the spool directory, from where the
@@ -70,7 +73,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="classify live from a CAN bus, record MCAP, spool logs",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_bus_arguments(p, required=True)
+    add_bus_arguments(p, default="default: python-can's own configuration (CAN_INTERFACE, "
+                                  "CAN_CHANNEL, CAN_BITRATE, ~/.canrc, ...), as can.Bus() "
+                                  "reads it")
     add_can_arguments(p)
     add_vehicle_argument(p)
     add_vehicle_id_argument(p)
@@ -138,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
     from onboard.can.live import (
         TRY_WITHOUT_HARDWARE,
         BusReader,
+        bus_from_config,
         can_filters_for,
         open_bus,
         parse_bus_spec,
@@ -151,6 +157,10 @@ def run(args: argparse.Namespace) -> int:
     from onboard.spool import Spool
     from onboard.uploader import BackgroundUploader, check_fleet_url, read_token_file
 
+    options = parse_bus_options(args.bus_option)
+    if args.bus is None:  # python-can's own configuration, as can.Bus() reads it
+        args.bus, configured = bus_from_config(options)
+        options = {**configured, **options}
     interface, _ = parse_bus_spec(args.bus)
     check_vehicle_id(args.vehicle_id)
     _check_folders(args)
@@ -160,7 +170,6 @@ def run(args: argparse.Namespace) -> int:
     token = read_token_file(args.token_file) if args.token_file else None
     if args.fleet:
         check_fleet_url(args.fleet, args.insecure_http)
-    options = parse_bus_options(args.bus_option)
     db, smap = load_can_arguments(args)
     if args.only_mapped_ids:
         options.setdefault("can_filters", can_filters_for(db, smap))

@@ -84,6 +84,32 @@ def test_run_on_a_virtual_bus_spools_the_ride(tmp_path: Path, capsys) -> None:
     assert _classes(read_classified_log(out)) == _classes(log)
 
 
+def test_without_bus_python_can_s_configuration_picks_it(tmp_path: Path, capsys,
+                                                         monkeypatch) -> None:
+    # Issue 18 item 4: no --bus: python-can's own configuration, as can.Bus() reads it.
+    for var in ("CAN_INTERFACE", "CAN_CHANNEL", "CAN_BITRATE", "CAN_CONFIG"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setattr(can, "rc", {})
+    monkeypatch.setattr(can.util, "CONFIG_FILES", ["~/.canrc"])
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "no --bus and no bus in python-can's configuration" in err
+    assert len(err.strip().splitlines()) == 1
+    (tmp_path / ".canrc").write_text("[default]\ninterface = virtual\nchannel = from-rc\n")
+    from onboard.can.dbc import load_dbc
+
+    ride = scenario_ride(default_vehicle(), [Leg(120, "C", 10.0)], seed=3)
+    _send_when_listened("from-rc", ride_frames(ride, load_dbc(DEMO_DBC), start_s=1777624200.0))
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "spool"),
+                 "--no-record", "--json", "--quiet"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["bus"] == "virtual:from-rc" and len(doc["spooled"]) == 1
+    monkeypatch.setenv("CAN_INTERFACE", "warp_drive")
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "s")]) == 2
+    assert "names the interface 'warp_drive'" in capsys.readouterr().err
+
+
 def test_bad_bus_and_map_are_clear_errors(tmp_path: Path, capsys) -> None:
     assert main(["onboard", "run", "--bus", "nosuch:0", "--spool", str(tmp_path)]) == 2
     assert "unknown python-can interface" in capsys.readouterr().err
