@@ -187,6 +187,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "rides: PNG.ride-1.png, ...")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary on stdout instead of text")
+    p.add_argument("--format", choices=("json", "parquet"), default="json",
+                   help="json: the classified log only (default); parquet: also its "
+                        "per-second records as OUT.parquet beside OUT.json, one row a "
+                        "second, for pandas and polars (pip install 'motoprofile[parquet]')")
     b = p.add_argument_group("archives (a batch: several INPUTs, a folder or a glob, -o OUTDIR)")
     b.add_argument("--executor", metavar="SPEC",
                    help="where the files are classified: local:N (N worker processes; "
@@ -219,15 +223,21 @@ def run(args: argparse.Namespace) -> int:
     _check_rates(args)
     out = check_output(args.output or src.with_suffix(".classified.json"), "-o", [src])
     plot = (check_output(args.plot, "--plot", [src], [("-o", out)]) if args.plot else None)
+    if args.format == "parquet":
+        from onboard.tables import pyarrow_or_error
+
+        pyarrow_or_error("--format parquet")
+        check_output(out.with_suffix(".parquet"), "-o", [src], [("-o", out)])
     start = parse_utc(args.start_time) if args.start_time else None
 
     from onboard.classified_log import summarise
 
     vehicle = load_vehicle_argument(args)
     rides, notes = classify_input(src, args, vehicle, start)
-    written = _write(rides, out, plot, [src])
+    written = _write(rides, out, plot, [src], table=args.format == "parquet")
     if args.json:
-        docs = [summary_json(log, path, png, []) for log, path, png in written]
+        docs = [summary_json(log, path, png, [], table=args.format == "parquet")
+                for log, path, png in written]
         doc = {**docs[0], "notes": notes, "rides": docs}
         print_json(doc)
     else:
@@ -237,7 +247,10 @@ def run(args: argparse.Namespace) -> int:
             print(summarise(log))
         for note in notes:
             print(f"note: {note}")
-        files = [str(p) for _, path, png in written for p in (path, png) if p]
+        tables = [path.with_suffix(".parquet") for _, path, _ in written
+                  if args.format == "parquet"]
+        files = [str(p) for _, path, png in written for p in (path, png) if p] + [
+            str(t) for t in tables]
         print("wrote " + (" and ".join(files) if len(files) <= 2 else ", ".join(files)))
     sys.stdout.flush()
     return 0
@@ -282,10 +295,11 @@ def classify_input(src: Path, args: argparse.Namespace, vehicle: Vehicle,
     return rides, notes
 
 
-def write_rides(rides: list[ClassifiedLog], out: Path,
-                inputs: list[Path]) -> list[tuple[ClassifiedLog, Path, Path | None]]:
-    """Write every ride's log atomically (several rides: numbered names)."""
-    return _write(rides, out, None, inputs)
+def write_rides(rides: list[ClassifiedLog], out: Path, inputs: list[Path],
+                table: bool = False) -> list[tuple[ClassifiedLog, Path, Path | None]]:
+    """Write every ride's log atomically (several rides: numbered names); ``table``:
+    also its per-second records as Parquet beside it (``.parquet`` for ``.json``)."""
+    return _write(rides, out, None, inputs, table=table)
 
 
 def input_kind(src: Path, signals: str | None) -> str:
@@ -342,9 +356,10 @@ def _check_rates(args: argparse.Namespace) -> None:
                           f"{args.max_gap_s:g}: a gap that ends a ride cannot be interpolated")
 
 
-def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None,
-           inputs: list[Path]) -> list[tuple[ClassifiedLog, Path, Path | None]]:
-    """Write every ride's log (and plot) atomically; several rides get numbered names."""
+def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None, inputs: list[Path],
+           table: bool = False) -> list[tuple[ClassifiedLog, Path, Path | None]]:
+    """Write every ride's log (and plot, and Parquet table) atomically; several rides get
+    numbered names."""
     from onboard.classified_log import write_classified_log
     from onboard.outfiles import atomic_output, check_output, numbered_path
 
@@ -355,6 +370,10 @@ def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None,
             path = check_output(numbered_path(out, i + 1), "-o", inputs)
             png = check_output(numbered_path(plot, i + 1), "--plot", inputs) if plot else None
         write_classified_log(path, log)
+        if table:
+            from onboard.tables import write_seconds_parquet
+
+            write_seconds_parquet(check_output(path.with_suffix(".parquet"), "-o", inputs), log)
         if png is not None:
             from onboard.plots import plot_classified_log
 
@@ -493,7 +512,7 @@ def _with_start(log: ClassifiedLog, start: datetime, vehicle_id: str,
 
 
 def summary_json(log: ClassifiedLog, out: Path, plot: Path | None,
-                 notes: list[str]) -> dict[str, Any]:
+                 notes: list[str], table: bool = False) -> dict[str, Any]:
     """The ``--json`` summary of one ride: where its log is and its headline numbers."""
     from collections import Counter
 
@@ -501,6 +520,7 @@ def summary_json(log: ClassifiedLog, out: Path, plot: Path | None,
     return {
         "output": str(out),
         "plot": str(plot) if plot else None,
+        "table": str(out.with_suffix(".parquet")) if table else None,
         "log_id": log.log_id,
         "vehicle_id": log.vehicle_id,
         "start_time": log.start_time.isoformat().replace("+00:00", "Z"),

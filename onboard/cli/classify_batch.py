@@ -44,7 +44,7 @@ __all__ = ["classify_item", "run_batch_command"]
 
 #: The options that shape a log (with the files they name, by content).
 _SHAPING = ("fs_hz", "max_gap_s", "ride_gap_s", "window_s", "curve_enter_deg",
-            "curve_exit_deg", "vehicle_id", "decoder", "channel")
+            "curve_exit_deg", "vehicle_id", "decoder", "channel", "format")
 
 
 #: What every worker needs: imported once by the pool's fork server.
@@ -71,7 +71,8 @@ def classify_item(item: BatchItem, args: argparse.Namespace) -> BatchOutcome:
         vehicle = load_vehicle_argument(args)
         rides, notes = classify_input(item.path, args, vehicle, None)
         item.output.parent.mkdir(parents=True, exist_ok=True)
-        written = write_rides(rides, item.output, [item.path])
+        written = write_rides(rides, item.output, [item.path],
+                              table=args.format == "parquet")
     except OnboardError as exc:
         return BatchOutcome(str(item.path), "failed", reason=_reason(exc, item.path),
                             seconds_taken=time.monotonic() - t0, peak_rss_mib=peak_rss_mib())
@@ -98,6 +99,10 @@ def _check(args: argparse.Namespace) -> Path:
     from onboard.cli._common import check_vehicle_id, load_vehicle_argument
     from onboard.cli.classify import _check_rates, _curve_config
 
+    if args.format == "parquet":
+        from onboard.tables import pyarrow_or_error
+
+        pyarrow_or_error("--format parquet")
     for option, value in (("--plot", args.plot), ("--start-time", args.start_time)):
         if value:
             raise ConfigError(f"{option}: classify one file at a time for that; a batch "

@@ -27,7 +27,10 @@ s_m, so every onboard command reads it (e.g. 'motoprofile onboard damage').
 Beside it, LOADS.ride.json (motoprofile.simulated-ride/1) names the ride:
 the CSV's sha256, duration and distance, the road and speed profile (with
 their sha256) and the vehicle's fingerprint, so that 'replay check-matrix'
-can refuse a classified log of another ride or vehicle.
+can refuse a classified log of another ride or vehicle. With --format parquet
+(or -o LOADS.parquet) the same columns are written as Parquet (float64,
+for pandas.read_parquet and polars.read_parquet; the onboard commands read
+the CSV).
 
 Vehicle file: the [vehicle] table, optionally [damper.front] and
 [damper.rear] with velocity_mps = [...] and force_n = [...] (compression
@@ -54,7 +57,12 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="speed profile CSV with t_s,s_m,speed_mps (curvature_1pm optional)")
     p.add_argument("--vehicle", metavar="FILE",
                    help="vehicle TOML (default: the shipped adventure bike)")
-    p.add_argument("-o", "--output", required=True, metavar="LOADS.csv", help="output CSV")
+    p.add_argument("-o", "--output", required=True, metavar="LOADS.csv",
+                   help="output table (CSV, or Parquet with --format parquet)")
+    p.add_argument("--format", choices=("csv", "parquet"),
+                   help="csv, or parquet (the same columns as float64, for pandas and "
+                        "polars; pip install 'motoprofile[parquet]'); default: parquet when "
+                        "-o ends in .parquet, else csv")
     p.add_argument("--fs-hz", type=float, default=1000.0,
                    help="output rate in Hz; must divide the integration rate "
                         "(default: %(default)s)")
@@ -73,6 +81,12 @@ def run(args: argparse.Namespace) -> int:
     from replay.opencrg import ridden_profile_m
     from replay.ride_file import sha256_file, write_ride_file
 
+    fmt = args.format or ("parquet" if str(args.output).lower().endswith(".parquet")
+                          else "csv")
+    if fmt == "parquet":
+        from onboard.tables import pyarrow_or_error
+
+        pyarrow_or_error("--format parquet")
     road = read_crg(args.road)
     v_line, z = ridden_profile_m(road, args.road)
     curvature = np.nan_to_num(road.curvature_1pm)
@@ -87,7 +101,13 @@ def run(args: argparse.Namespace) -> int:
                             curvature_1pm=curvature, out_fs_hz=args.fs_hz, until_road_end=True)
     cols = dict(result.columns)
     cols["s_m"] = cols["s_m"] + float(speed["s_m"][0])
-    write_csv_columns(args.output, cols)
+    if fmt == "parquet":
+        from onboard.tables import write_parquet_columns
+
+        write_parquet_columns(args.output, cols, {"schema": "motoprofile.loads/1",
+                                                  "fs_hz": f"{result.fs_hz:g}"})
+    else:
+        write_csv_columns(args.output, cols)
     ride_file = write_ride_file(
         args.output, cols,
         road={"file": str(args.road), "sha256": sha256_file(args.road),

@@ -110,3 +110,37 @@ def test_json_is_the_ride_identity_and_the_ride(track, tmp_path: Path, capsys) -
     assert doc["output"] == str(out) and doc["duration_s"] == pytest.approx(cols["t_s"][-1])
     assert doc["max_load_n"]["fz_front_n"] == pytest.approx(cols["fz_front_n"].max())
     assert doc["stopped_at_road_end"] is False and doc["not_ridden_m"] == 0.0
+
+
+def test_format_parquet_writes_the_same_columns(track, tmp_path: Path, capsys) -> None:
+    # Issue 18 item 6: the loads as Parquet, for pandas and polars users.
+    pq = pytest.importorskip("pyarrow.parquet")
+    crg, speed = track
+    assert main(["replay", "simulate", str(crg), "--speed", str(speed), "-o",
+                 str(tmp_path / "loads.csv"), "--fs-hz", "200"]) == 0
+    assert main(["replay", "simulate", str(crg), "--speed", str(speed), "-o",
+                 str(tmp_path / "loads.parquet"), "--fs-hz", "200"]) == 0  # by its suffix
+    capsys.readouterr()
+    csv = read_csv_columns(tmp_path / "loads.csv")
+    table = pq.read_table(tmp_path / "loads.parquet")
+    assert table.column_names == list(csv)
+    assert table.schema.metadata[b"schema"] == b"motoprofile.loads/1"
+    for name, values in csv.items():
+        # The CSV holds 9 significant digits (%.9g), the Parquet column the float64.
+        np.testing.assert_allclose(table.column(name).to_numpy(), values, rtol=1e-8,
+                                   atol=1e-9)
+    pd = pytest.importorskip("pandas")
+    assert list(pd.read_parquet(tmp_path / "loads.parquet").columns) == list(csv)
+
+
+def test_format_parquet_without_pyarrow_says_which_extra(track, tmp_path: Path, capsys,
+                                                         monkeypatch) -> None:
+    import sys
+
+    crg, speed = track
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    assert main(["replay", "simulate", str(crg), "--speed", str(speed), "-o",
+                 str(tmp_path / "x.csv"), "--format", "parquet"]) == 2
+    err = capsys.readouterr().err
+    assert "pip install 'motoprofile[parquet]'" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.csv").exists()
