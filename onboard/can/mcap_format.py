@@ -14,8 +14,14 @@ Topics, all ``log_time`` in ns of Unix time:
     @14, ``is_fd`` @15, uint8 ``dlc`` (data length in bytes) @16, uint32
     sequence length @20, the data bytes @24.
 ``/signals``
-    The resampled canonical quantities as they are released (JSON:
-    ``t0_s``, ``fs_hz`` and one array per quantity, NaN as null).
+    The resampled quantities, one JSON message per sample time (``log_time``
+    that time): ``{"speed_mps": ..., "susp_front_m": ..., "susp_rear_m": ...,
+    "lean_rad": ..., <optional quantities>}``, SI units, a missing value as
+    null; schema ``motoprofile.signal-sample/1`` (:func:`signal_schema`),
+    which names every quantity as a number, so Foxglove's Plot panel plots
+    ``/signals.speed_mps`` and the others directly (:func:`signal_samples`
+    makes the messages; the live view of ``onboard run --foxglove`` sends
+    the same).
 ``/classes``
     One JSON message per classified second (the classified log's record:
     ``t_s`` from the ride start, ``distance_m``, ``speed_mps``, ``class``,
@@ -34,7 +40,8 @@ sequence number. :func:`read_recording` reads complete files and recovers
 every message before the first damaged record of a truncated one, and says
 what it lost.
 
-Imports the standard library, numpy, ``mcap`` and :mod:`onboard.can.frames`.
+Imports the standard library, numpy, ``mcap``, :mod:`onboard.can.frames` and
+:mod:`onboard.resample` (the names of the quantities).
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ import math
 import os
 import struct
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -58,6 +65,7 @@ from onboard.errors import ConfigError, InputError, excerpt
 __all__ = [
     "CAN_FRAME_SCHEMA",
     "CAN_FRAME_SCHEMA_NAME",
+    "JSON_SCHEMAS",
     "LOCATION_FIX_SCHEMA",
     "PROFILE",
     "TOPIC_CLASSES",
@@ -71,6 +79,8 @@ __all__ = [
     "encode_can_frame",
     "iter_recording_frames",
     "read_recording",
+    "signal_samples",
+    "signal_schema",
 ]
 
 PROFILE = "motoprofile"
@@ -116,10 +126,36 @@ LOCATION_FIX_SCHEMA: dict[str, Any] = {
     },
 }
 
-_JSON_SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
-    TOPIC_SIGNALS: ("motoprofile.signals/1", {
-        "type": "object", "description": "resampled canonical quantities, SI units",
-        "properties": {"t0_s": {"type": "number"}, "fs_hz": {"type": "number"}}}),
+def signal_schema(quantities: Sequence[str] = ()) -> dict[str, Any]:
+    """The JSON schema of one ``/signals`` message: every canonical quantity (and those
+    of ``quantities``) a number in SI units or null."""
+    from onboard.resample import CANONICAL, OPTIONAL
+
+    names = dict.fromkeys((*CANONICAL, *OPTIONAL, *quantities))
+    return {"type": "object",
+            "description": "the resampled quantities at one sample time, SI units (the "
+                           "unit is the name's suffix: _mps, _m, _rad, _deg, _n)",
+            "properties": {q: {"type": ["number", "null"]} for q in names}}
+
+
+def signal_samples(t0_s: float, fs_hz: float, channels: Mapping[str, np.ndarray]
+                   ) -> Iterator[tuple[int, dict[str, float | None]]]:
+    """``(log_time ns, message)`` of every sample of a chunk of resampled quantities
+    starting at ``t0_s`` (Unix s): one ``/signals`` message per sample time."""
+    names = list(channels)
+    if not names:
+        return
+    columns = [[None if not math.isfinite(v) else v
+                for v in np.asarray(channels[q], dtype=np.float64).tolist()] for q in names]
+    whole = math.floor(t0_s)  # t0_s * 1e9 as a float would be 256 ns coarse
+    t_ns0 = whole * _NS + round((t0_s - whole) * 1e9)
+    for k, row in enumerate(zip(*columns, strict=True)):
+        yield t_ns0 + round(k * 1e9 / fs_hz), dict(zip(names, row, strict=True))
+
+
+#: Topic -> (schema name, JSON schema) of the JSON topics (also the live view's).
+JSON_SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
+    TOPIC_SIGNALS: ("motoprofile.signal-sample/1", signal_schema()),
     TOPIC_CLASSES: ("motoprofile.second/1", {
         "type": "object", "description": "one classified second of a ride",
         "properties": {"t_s": {"type": "number"}, "class": {"type": ["string", "null"]},
@@ -258,7 +294,7 @@ class McapRecorder:
                                            CAN_FRAME_SCHEMA.encode())
         self._channels = {TOPIC_FRAMES: self._writer.register_channel(
             TOPIC_FRAMES, "cdr", sid, {"schema": "motoprofile.can-frame/1"})}
-        for topic, (name, schema) in _JSON_SCHEMAS.items():
+        for topic, (name, schema) in JSON_SCHEMAS.items():
             jid = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
             self._channels[topic] = self._writer.register_channel(topic, "json", jid)
         self._first_ns = t_ns
@@ -348,11 +384,13 @@ class McapRecorder:
         self._after_write()
 
     def on_signals(self, t0_s: float, fs_hz: float, channels: Mapping[str, np.ndarray]) -> None:
-        """Record a chunk of resampled quantities starting at ``t0_s`` (Unix s)."""
-        if not channels or not next(iter(channels.values())).size:
-            return
-        self._json(TOPIC_SIGNALS, round(t0_s * 1e9),
-                   {"t0_s": t0_s, "fs_hz": fs_hz, **dict(channels)})
+        """Record a chunk of resampled quantities starting at ``t0_s`` (Unix s): one
+        ``/signals`` message per sample time (:func:`signal_samples`)."""
+        for t_ns, doc in signal_samples(t0_s, fs_hz, channels):
+            self._ready(t_ns)
+            data = json.dumps(doc, allow_nan=False, separators=(",", ":")).encode()
+            self._writer.add_message(self._channels[TOPIC_SIGNALS], t_ns, data, t_ns)
+        self._after_write()
 
     def on_second(self, ride_start_s: float, record: Mapping[str, Any]) -> None:
         """Record one classified second (``record`` as in the classified log)."""

@@ -79,7 +79,8 @@ class RunResult:
 class LiveRunner:
     """Run rides from a bus reader until stopped (or after one ride with ``once``).
 
-    ``make_session(listeners)`` builds a fresh :class:`RideSession`;
+    ``make_session(listeners)`` builds a fresh :class:`RideSession` (the
+    recorder's listener and ``listeners``, e.g. a live view, are passed);
     ``status`` receives the status line every ``status_interval_s``
     (wall clock) and ``notice`` one-off messages (missing signals, spooled
     logs); frames are taken in batches of up to ``linger_s`` of arrivals.
@@ -91,7 +92,8 @@ class LiveRunner:
                  signal_timeout_s: float = 10.0, status: Callable[[str], None] | None = None,
                  notice: Callable[[str], None] | None = None, status_interval_s: float = 1.0,
                  linger_s: float = 0.05, on_spooled: Callable[[Path], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic, silent_hint: str = "") -> None:
+                 clock: Callable[[], float] = time.monotonic, silent_hint: str = "",
+                 listeners: Sequence[SessionListener] = ()) -> None:
         self.reader = reader
         self.silent_hint = silent_hint
         self._silent_warned = False
@@ -107,7 +109,7 @@ class LiveRunner:
         self.status_interval_s = status_interval_s
         self._clock = clock
         self._listeners: list[SessionListener] = (
-            [RecorderListener(recorder)] if recorder is not None else [])
+            [RecorderListener(recorder)] if recorder is not None else []) + list(listeners)
         self.session = make_session(self._listeners)
         self._session_wall0: float | None = None
         self._warned = False

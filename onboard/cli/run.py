@@ -48,6 +48,12 @@ attempt. A needed signal that never arrives is named after
 --signal-timeout-s. The MCAP files in --record rotate by size and time and
 are fsync'd every --flush-s, so a power cut loses at most a few seconds.
 
+With --foxglove [PORT] the ride is served live over the Foxglove WebSocket
+protocol: in Foxglove, open a connection to ws://<this unit>:PORT and plot
+/signals.speed_mps, /signals.susp_front_m, /signals.lean_rad (one message
+per sample), /classes.class (one per second), /curves and /gps on a map;
+the topics and schemas are the MCAP recording's, so one layout serves both.
+
 With --fleet URL --token-file F an uploader thread sends the spool to the
 fleet service while riding (what `onboard upload` does: retries with
 backoff, Retry-After, quarantine of refused logs), every --upload-poll-s and
@@ -96,6 +102,16 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="name a needed signal that has not arrived after this long, s "
                         "(default: %(default)s)")
     p.add_argument("--once", action="store_true", help="exit after the first ride")
+    p.add_argument("--foxglove", nargs="?", type=int, const=8765, metavar="PORT",
+                   help="serve the live signals (speed, travel, lean), classes, curves and "
+                        "GPS over the Foxglove WebSocket protocol on PORT (default 8765): "
+                        "in Foxglove, Open connection -> ws://<this unit>:PORT; the topics "
+                        "are those of the MCAP recording (pip install "
+                        "'motoprofile[foxglove]')")
+    p.add_argument("--foxglove-host", default="0.0.0.0", metavar="HOST",
+                   help="address the Foxglove server listens on (default: %(default)s, every "
+                        "interface, so a laptop beside the bike connects; 127.0.0.1 keeps it "
+                        "on this machine)")
     p.add_argument("--fleet", metavar="URL",
                    help="upload spooled logs to this fleet service while running")
     p.add_argument("--token-file", metavar="FILE",
@@ -209,6 +225,19 @@ def run(args: argparse.Namespace) -> int:
                "line shows each attempt)")
         first = []
 
+    view = None
+    if args.foxglove is not None:
+        from onboard.can.foxglove_view import FoxgloveView
+
+        try:
+            view = FoxgloveView(args.foxglove, host=args.foxglove_host)
+        except ConfigError:
+            for bus in first:
+                bus.shutdown()
+            raise
+        notice(f"Foxglove live view: ws://{args.foxglove_host}:{view.port} (Foxglove: Open "
+               "connection -> Foxglove WebSocket)")
+
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -236,10 +265,13 @@ def run(args: argparse.Namespace) -> int:
                             once=args.once, signal_timeout_s=args.signal_timeout_s,
                             status=status, notice=notice,
                             status_interval_s=args.status_interval_s,
-                            on_spooled=None if uploader is None else lambda _p: uploader.wake())
+                            on_spooled=None if uploader is None else lambda _p: uploader.wake(),
+                            listeners=[view] if view is not None else [])
         result = runner.run(stop)
     finally:
         reader.stop()
+        if view is not None:
+            view.stop()
         left = uploader.stop(args.upload_grace_s) if uploader else None
         for s, h in old.items():
             signal.signal(s, h)
@@ -251,6 +283,8 @@ def run(args: argparse.Namespace) -> int:
             "reconnects": reader.reconnects, "spooled": [str(p) for p in result.spooled],
             "log_ids": [log.log_id for log in result.logs], "end_reasons": result.end_reasons,
             "rides_without_motion": result.rides_without_motion, "recordings": files,
+            "foxglove": None if view is None else {"host": args.foxglove_host,
+                                                   "port": view.port},
             "upload": None if uploader is None else {
                 "fleet": args.fleet, "uploaded": uploader.uploaded,
                 "already_stored": uploader.already_stored,
