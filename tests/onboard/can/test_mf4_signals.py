@@ -23,6 +23,7 @@ from onboard.can.mf4 import (  # noqa: E402
     is_bus_logging,
     is_channel_map,
     load_channel_map,
+    read_mf4_signals,
 )
 from onboard.can.session import RideSession  # noqa: E402
 from onboard.errors import ConfigError, InputError, SignalError  # noqa: E402
@@ -298,3 +299,54 @@ def test_a_text_channel_is_refused(tmp_path: Path, short_ride, vehicle) -> None:
     out.save(tmp_path / "text.mf4", overwrite=True)
     with pytest.raises(SignalError, match=r"'VehSpd' holds .* values, not numbers"):
         _classify(tmp_path / "text.mf4", cmap, vehicle)
+
+
+# -- a public MF4 written by a measurement tool (skipped where absent) -----------------
+
+#: ASAP2_Demo_V171.mf4 of asammdf's own test suite (test/asammdf/gui/resources/ in
+#: github.com/danielhrisca/asammdf, LGPL-3.0: not copied into this repository): a
+#: 12 s MDF 4.10 recording of the ASAP2 demo ECU with channels at 10 ms and 100 ms and
+#: physical units. Point MOTOPROFILE_MF4_SAMPLE at a copy to run this test.
+SAMPLE = os.environ.get("MOTOPROFILE_MF4_SAMPLE", "")
+SAMPLE_MAP = """\
+[signals.speed_mps]
+channel = "ASAM.M.SCALAR.UBYTE.RAT_FUNC.DIV_10"
+scale = 0.2777777777777778
+[signals.susp_front_m]
+channel = "ASAM.M.SCALAR.UBYTE.FORM_X_PLUS_4"
+scale = 0.001
+unit = "rpm"
+[signals.susp_rear_m]
+channel = "ASAM.M.SCALAR.FLOAT64.IDENTICAL"
+scale = 0.001
+unit = "hours"
+[signals.lean_rad]
+channel = "ASAM.M.SCALAR.SBYTE.LINEAR_MUL_2"
+scale = 0.001
+unit = "m/s"
+"""
+
+
+@pytest.mark.skipif(not Path(SAMPLE).is_file(),
+                    reason="MOTOPROFILE_MF4_SAMPLE names no file (asammdf's "
+                           "ASAP2_Demo_V171.mf4)")
+def test_a_public_mf4_of_a_measurement_tool_is_read(tmp_path: Path) -> None:
+    (tmp_path / "map.toml").write_text(SAMPLE_MAP)
+    cmap = load_channel_map(tmp_path / "map.toml")
+    got = read_mf4_signals(SAMPLE, cmap)
+    ref = MDF(SAMPLE)
+    start = ref.header.start_time.timestamp()
+    for q in cmap.quantities:
+        sig = ref.get(cmap.ref(q).channel)
+        t, v = got.samples[q]
+        # Each channel at its own rate, absolute time, converted as the map says.
+        np.testing.assert_allclose(t, sig.timestamps + start, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(v, sig.samples.astype(float) * cmap.ref(q).scale)
+    assert got.units["speed_mps"] == "km/h"
+    assert got.samples["susp_front_m"][0].size * 10 == pytest.approx(
+        got.samples["speed_mps"][0].size, rel=0.01)  # 100 ms and 10 ms rasters
+    # Its "hours" channel as a travel without saying so is refused, naming the unit.
+    (tmp_path / "bad.toml").write_text(SAMPLE_MAP.replace('unit = "hours"\n', ""))
+    with pytest.raises(SignalError, match="'hours', which is no unit of susp_rear_m"):
+        read_mf4_signals(SAMPLE, load_channel_map(tmp_path / "bad.toml"))
+    ref.close()
