@@ -8,15 +8,17 @@ PORT`` (a Dask cluster, the ``dask`` extra) or ``serial``. The parts:
 - :func:`find_inputs`: files named, folders walked (every readable suffix,
   compressed too, in name order), globs expanded (``**`` recursive).
 - :class:`BatchState`: ``OUTDIR/.motoprofile-batch.json``, written atomically
-  after every file. A file is known by the sha256 of its content together
+  every few seconds and at the end (with the hashes, by size and mtime, so a
+  second run reads only new or changed files). A file is known by the sha256 of its content together
   with the digest of the settings that shape its logs
   (:func:`settings_digest`), so a renamed or moved file is still done, an
   edited one or one classified with another vehicle is not. A second run
   skips what is done (its outputs still there) and retries what failed.
 - :func:`run_batch`: submits the files, takes results as they come, keeps
-  going past broken files (their reasons are in the summary), and retries
-  once a file whose worker crashed (not one refused for its content, which
-  would fail the same way again).
+  going past broken files (their reasons are in the summary), and tries a
+  file whose worker crashed once more, alone (not one refused for its
+  content, which would fail the same way again); a pool whose worker was
+  killed is replaced (:class:`RestartingPool`).
 - :class:`Progress`: a progress line with files, hours of data and the time
   still to go, estimated from the bytes done so far.
 
@@ -32,11 +34,12 @@ from __future__ import annotations
 import glob
 import hashlib
 import json
+import math
 import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -51,6 +54,7 @@ __all__ = [
     "BatchOutcome",
     "BatchState",
     "Progress",
+    "RestartingPool",
     "content_hash",
     "find_inputs",
     "open_executor",
@@ -153,11 +157,27 @@ class BatchOutcome:
 
 
 class BatchState:
-    """The resumable state of a batch in ``OUTDIR/.motoprofile-batch.json``."""
+    """The resumable state of a batch in ``OUTDIR/.motoprofile-batch.json``.
 
-    def __init__(self, outdir: Path) -> None:
+    Besides each file's outcome (by key) it keeps the sha256 of every file it
+    hashed with the size and modification time it had then, so that a second
+    run over a large archive does not read every file again only to skip it:
+    a file whose size or mtime changed is hashed anew (:meth:`file_hash`).
+
+    The file is rewritten after an outcome at most every ``save_every_s``
+    (the whole state each time: thousands of files would otherwise write it
+    thousands of times), and by :func:`run_batch` at the end; a run killed in
+    between classifies the last few files again, nothing worse (their
+    outputs are written atomically).
+    """
+
+    def __init__(self, outdir: Path, save_every_s: float = 2.0) -> None:
         self.path = outdir / STATE_FILE
         self.items: dict[str, BatchOutcome] = {}
+        self.hashes: dict[str, list[Any]] = {}
+        self._dirty = False
+        self.save_every_s = save_every_s
+        self._saved_at = -math.inf
         if self.path.is_file():
             try:
                 doc = json.loads(self.path.read_text(encoding="utf-8"))
@@ -167,7 +187,37 @@ class BatchState:
             if doc.get("schema") != STATE_SCHEMA:
                 raise InputError(f"{self.path}: schema {doc.get('schema')!r} is not "
                                  f"{STATE_SCHEMA!r}; delete it to start afresh")
-            self.items = {k: BatchOutcome(**v) for k, v in doc.get("files", {}).items()}
+            try:
+                self.items = {k: BatchOutcome(**v) for k, v in doc.get("files", {}).items()}
+                self.hashes = {str(k): list(v) for k, v in doc.get("hashes", {}).items()}
+            except (TypeError, AttributeError) as exc:
+                raise InputError(f"{self.path}: the batch state is damaged ({exc}); delete "
+                                 "it to classify everything again") from None
+
+    def file_hash(self, path: Path) -> str:
+        """:func:`content_hash` of ``path``, from the state when its size and mtime are
+        those it had when it was hashed."""
+        st = path.stat()
+        known = self.hashes.get(str(path))
+        if known is not None and known[:2] == [st.st_size, st.st_mtime_ns]:
+            return str(known[2])
+        digest = content_hash(path)
+        self.hashes[str(path)] = [st.st_size, st.st_mtime_ns, digest]
+        self._dirty = True
+        return digest
+
+    def save(self) -> None:
+        """Write the state (atomically)."""
+        doc = {"schema": STATE_SCHEMA, "files": {k: asdict(v) for k, v in self.items.items()},
+               "hashes": self.hashes}
+        atomic_write_bytes(self.path, (json.dumps(doc, indent=1) + "\n").encode())
+        self._dirty = False
+        self._saved_at = time.monotonic()
+
+    def save_if_changed(self) -> None:
+        """Write the state if something was added since it was last written."""
+        if self._dirty:
+            self.save()
 
     def done(self, key: str) -> BatchOutcome | None:
         """The outcome of a file done before whose outputs are all still there."""
@@ -181,9 +231,9 @@ class BatchState:
         if before is not None and outcome.status == "failed":
             outcome.attempts = before.attempts + outcome.attempts
         self.items[key] = outcome
-        doc = {"schema": STATE_SCHEMA,
-               "files": {k: asdict(v) for k, v in self.items.items()}}
-        atomic_write_bytes(self.path, (json.dumps(doc, indent=1) + "\n").encode())
+        self._dirty = True
+        if time.monotonic() - self._saved_at >= self.save_every_s:
+            self.save()
 
 
 @contextmanager
@@ -200,16 +250,13 @@ def open_executor(spec: str, preload: Sequence[str] = ()) -> Iterator[Executor |
         return
     if spec == "local" or spec.startswith("local:"):
         n = spec.partition(":")[2]
-        if (n and not n.isdigit()) or n == "0":
+        if (n and not n.isdigit()) or (n and int(n) < 1):
             raise ConfigError(f"--executor {spec!r}: give local:N with N >= 1 workers")
-        import multiprocessing
-
-        # forkserver: workers are not forked from a process that runs threads (the uploader)
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(list(preload))
-        with ProcessPoolExecutor(max_workers=int(n) if n else (os.cpu_count() or 1),
-                                 mp_context=context) as pool:
+        pool = RestartingPool(int(n) if n else (os.cpu_count() or 1), preload)
+        try:
             yield pool
+        finally:
+            pool.shutdown()
         return
     if spec.startswith(("dask://", "tcp://")):
         try:
@@ -229,6 +276,42 @@ def open_executor(spec: str, preload: Sequence[str] = ()) -> Iterator[Executor |
             client.close()
         return
     raise ConfigError(f"--executor {spec!r}: use serial, local:N or dask://HOST:PORT")
+
+
+class RestartingPool(Executor):
+    """A process pool that starts afresh when a worker died (killed for memory, a crash
+    in a C extension): the pool python gives is broken for good after that, here the
+    next :meth:`submit` gets a new one, so the batch retries the files and goes on.
+
+    Workers come from a fork server (``preload``: modules it imports once), so
+    they are never forked from a process that runs threads (the uploader).
+    """
+
+    def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
+        import multiprocessing
+
+        self.workers = workers
+        self._context = multiprocessing.get_context("forkserver")
+        self._context.set_forkserver_preload(list(preload))
+        self._pool = self._new()
+        self.restarts = 0
+
+    def _new(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context)
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return self._pool.submit(fn, *args, **kwargs)
+        except BrokenProcessPool:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = self._new()
+            self.restarts += 1
+            return self._pool.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
 
 
 class Progress:
@@ -304,55 +387,83 @@ def _duration(seconds: float) -> str:
 def run_batch(items: Sequence[BatchItem], work: Callable[[BatchItem], BatchOutcome],
               executor: Executor | None, state: BatchState,
               on_done: Callable[[BatchItem, BatchOutcome], None] = lambda _i, _o: None,
-              crash_retries: int = 1) -> dict[str, BatchOutcome]:
+              max_in_flight: int = 8) -> dict[str, BatchOutcome]:
     """Run ``work`` on every item (on ``executor``; None: here), recording each outcome.
 
     ``work`` returns a failed :class:`BatchOutcome` for a file refused for its
-    content; anything it raises (a crashed worker, a bug) is retried up to
-    ``crash_retries`` times and then recorded as failed with the exception.
+    content. Anything it raises (a bug, a worker killed for memory: then every
+    file in flight on that pool fails alike) sends the file to be tried once
+    more *alone*, with nothing else in flight, so that the file that kills its
+    worker is the one listed as failed (with the exception) and the others are
+    done. At most ``max_in_flight`` files are submitted at a time.
     """
+    try:
+        return _run(items, work, executor, state, on_done, max(1, max_in_flight))
+    finally:
+        state.save_if_changed()
+
+
+def _run(items: Sequence[BatchItem], work: Callable[[BatchItem], BatchOutcome],
+         executor: Executor | None, state: BatchState,
+         on_done: Callable[[BatchItem, BatchOutcome], None],
+         max_in_flight: int) -> dict[str, BatchOutcome]:
+    from collections import deque
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     results: dict[str, BatchOutcome] = {}
-    tries: dict[str, int] = {}
 
     def finish(item: BatchItem, outcome: BatchOutcome) -> None:
         state.record(item.key, outcome)
         results[item.key] = outcome
         on_done(item, outcome)
 
-    def crashed(item: BatchItem, exc: BaseException) -> bool:
-        tries[item.key] = tries.get(item.key, 0) + 1
-        if tries[item.key] <= crash_retries:
-            return True
-        finish(item, BatchOutcome(str(item.path), "failed", attempts=tries[item.key],
+    def failed(item: BatchItem, exc: BaseException) -> None:
+        finish(item, BatchOutcome(str(item.path), "failed", attempts=2,
                                   reason=f"the worker failed: {type(exc).__name__}: "
                                          f"{str(exc)[:200]}"))
-        return False
 
     if executor is None:
         for item in items:
-            while True:
+            for attempt in (1, 2):
                 try:
                     finish(item, work(item))
                     break
                 except Exception as exc:  # a bug in this file's path: retried, then listed
-                    if not crashed(item, exc):
-                        break
+                    if attempt == 2:
+                        failed(item, exc)
         return results
-    pending: dict[Future[BatchOutcome], BatchItem] = {executor.submit(work, i): i
-                                                      for i in items}
-    while pending:
-        for fut in as_completed(list(pending)):
-            item = pending.pop(fut)
+    todo = deque(items)
+    again: deque[BatchItem] = deque()  # failed once: tried again alone
+    in_flight: dict[Future[BatchOutcome], tuple[BatchItem, bool]] = {}
+    while todo or again or in_flight:
+        if again:
+            if not in_flight:
+                item = again.popleft()
+                try:
+                    in_flight[executor.submit(work, item)] = (item, True)
+                except RuntimeError as exc:  # an executor that takes no more work
+                    failed(item, exc)
+                    continue
+        else:
+            while todo and len(in_flight) < max_in_flight:
+                item = todo.popleft()
+                try:
+                    in_flight[executor.submit(work, item)] = (item, False)
+                except RuntimeError:
+                    again.append(item)
+                    break
+        if not in_flight:
+            continue
+        done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+        for fut in done:
+            item, alone = in_flight.pop(fut)
             try:
                 finish(item, fut.result())
             except Exception as exc:  # BrokenProcessPool, a killed Dask worker, a bug
-                if crashed(item, exc):
-                    try:
-                        pending[executor.submit(work, item)] = item
-                    except RuntimeError:  # a broken pool takes no more work
-                        crashed(item, exc)
-                        tries[item.key] = crash_retries + 1
-            break  # re-enter as_completed with the resubmitted futures
+                if alone:
+                    failed(item, exc)
+                else:
+                    again.append(item)
     return results
 
 

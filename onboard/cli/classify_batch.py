@@ -30,7 +30,6 @@ from onboard.batch import (
     BatchState,
     Progress,
     classify_error,
-    content_hash,
     find_inputs,
     open_executor,
     peak_rss_mib,
@@ -145,7 +144,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
     skipped = duplicates = 0
     seen: set[str] = set()
     for f in files:
-        key = f"{content_hash(f)}-{digest}"
+        key = f"{state.file_hash(f)}-{digest}"
         if key in seen:
             duplicates += 1
             continue
@@ -154,6 +153,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
             skipped += 1
             continue
         todo.append(BatchItem(f, key, _output_for(f, root, outdir), f.stat().st_size))
+    state.save_if_changed()
     progress = Progress(len(todo), sum(i.size_bytes for i in todo),
                         enabled=not args.quiet and not args.json)
     uploader, spool = _uploader(args, outdir)
@@ -170,7 +170,8 @@ def run_batch_command(args: argparse.Namespace) -> int:
             if uploader is not None:
                 uploader.start()  # after the pool's workers exist: no fork with a thread
             work = functools.partial(classify_item, args=args)
-            results = run_batch(todo, work, executor, state, on_done=on_done)
+            results = run_batch(todo, work, executor, state, on_done=on_done,
+                                max_in_flight=2 * getattr(executor, "workers", 8))
     finally:
         progress.close()
         left = uploader.stop(15.0) if uploader is not None else None

@@ -270,3 +270,49 @@ def test_a_batch_on_a_dask_cluster_gives_the_same_logs(tmp_path: Path, rides, ca
     assert "files classified                       2" in capsys.readouterr().out
     assert (tmp_path / "out" / "a.blf.classified.json").read_bytes() == _single(
         arch / "a.blf", tmp_path / "alone.json")
+
+
+def test_a_second_run_reads_only_new_or_changed_files(tmp_path: Path, rides, capsys,
+                                                      monkeypatch) -> None:
+    import os
+
+    import onboard.batch
+
+    arch = tmp_path / "a"
+    arch.mkdir()
+    shutil.copy(rides / "a.blf", arch / "a.blf")
+    shutil.copy(rides / "b.asc", arch / "b.asc")
+    args = ["onboard", "classify", str(arch), "-o", str(tmp_path / "o"), "--executor",
+            "serial", "--quiet"]
+    assert main(args) == 0
+    hashed: list[str] = []
+    real = onboard.batch.content_hash
+    monkeypatch.setattr(onboard.batch, "content_hash",
+                        lambda p: hashed.append(Path(p).name) or real(p))
+    assert main(args) == 0
+    assert hashed == []  # both known by size and mtime: nothing read again
+    st = (arch / "b.asc").stat()
+    os.utime(arch / "b.asc", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # touched
+    assert main(args) == 0
+    assert hashed == ["b.asc"]
+    assert "files already done (skipped)           2" in capsys.readouterr().out.split(
+        "state:")[-2]
+
+
+def test_a_killed_worker_does_not_end_the_batch(tmp_path: Path, monkeypatch) -> None:
+    # A worker killed (OOM, a crash in C) breaks python's process pool for good; the
+    # batch starts a new one, retries the files, and lists the one that kills it.
+    import sys
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    import batch_crash_helper
+
+    items = [_item(tmp_path, k) for k in range(5)]
+    items.insert(2, BatchItem(tmp_path / "kill.blf", "kill", tmp_path / "k.json", 100))
+    with open_executor("local:2") as pool:
+        got = run_batch(items, batch_crash_helper.work, pool, BatchState(tmp_path))
+        assert pool.restarts >= 1
+    assert got["kill"].status == "failed" and "BrokenProcessPool" in got["kill"].reason
+    assert got["kill"].attempts == 2
+    assert [got[i.key].status for i in items if i.key != "kill"] == ["done"] * 5
+    sys.modules.pop("batch_crash_helper", None)
