@@ -46,6 +46,7 @@ __all__ = [
     "IgnitionRef",
     "SignalMap",
     "SignalRef",
+    "check_quantity_tables",
     "check_signal_map",
     "load_dbc",
     "load_signal_map",
@@ -141,6 +142,19 @@ def _text(table: dict[str, Any], key: str, where: str) -> str:
     return value
 
 
+def check_quantity_tables(path: Path, tables: dict[str, Any]) -> None:
+    """Refuse a map's ``[signals.<quantity>]`` tables that name an unknown quantity or
+    lack a canonical one (a DBC signal map and an MF4 channel map alike)."""
+    unknown = sorted(set(tables) - set(CANONICAL) - set(OPTIONAL))
+    if unknown:
+        raise ConfigError(f"{path}: unknown quantities {unknown}; canonical are "
+                          f"{list(CANONICAL)}, optional {list(OPTIONAL)}")
+    missing = [q for q in CANONICAL if q not in tables]
+    if missing:
+        raise ConfigError(f"{path}: the map lacks {missing}; every canonical quantity "
+                          f"({', '.join(CANONICAL)}) needs a [signals.<quantity>] table")
+
+
 def load_signal_map(path: str | Path, db: Any | None = None) -> SignalMap:
     """Read a signal map; with ``db`` also check it against the DBC (:func:`check_signal_map`)."""
     p = Path(path)
@@ -163,14 +177,7 @@ def load_signal_map(path: str | Path, db: Any | None = None) -> SignalMap:
     if not isinstance(tables, dict) or not tables:
         raise ConfigError(f"{p}: no [signals.<quantity>] tables; map at least "
                           f"{', '.join(CANONICAL)}")
-    unknown = sorted(set(tables) - set(CANONICAL) - set(OPTIONAL))
-    if unknown:
-        raise ConfigError(f"{p}: unknown quantities {unknown}; canonical are {list(CANONICAL)},"
-                          f" optional {list(OPTIONAL)}")
-    missing = [q for q in CANONICAL if q not in tables]
-    if missing:
-        raise ConfigError(f"{p}: the map lacks {missing}; every canonical quantity "
-                          f"({', '.join(CANONICAL)}) needs a [signals.<quantity>] table")
+    check_quantity_tables(p, tables)
     refs = []
     for q in (*CANONICAL, *OPTIONAL):
         if q not in tables:

@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from onboard.can.dbc import SIGNAL_MAP_SCHEMA
+from onboard.can.dbc import SIGNAL_MAP_SCHEMA, check_quantity_tables
 from onboard.compression import open_binary, split_suffix
 from onboard.errors import ConfigError, InputError, SignalError, excerpt
 from onboard.resample import CANONICAL, OPTIONAL
@@ -172,14 +172,7 @@ def load_channel_map(path: str | Path) -> ChannelMap:
     tables = doc.get("signals")
     if not isinstance(tables, dict) or not tables:
         raise ConfigError(f"{p}: no [signals.<quantity>] tables")
-    unknown = sorted(set(tables) - set(CANONICAL) - set(OPTIONAL))
-    if unknown:
-        raise ConfigError(f"{p}: unknown quantities {unknown}; canonical are {list(CANONICAL)},"
-                          f" optional {list(OPTIONAL)}")
-    missing = [q for q in CANONICAL if q not in tables]
-    if missing:
-        raise ConfigError(f"{p}: the map lacks {missing}; every canonical quantity "
-                          f"({', '.join(CANONICAL)}) needs a [signals.<quantity>] table")
+    check_quantity_tables(p, tables)
     refs = []
     for q in (*CANONICAL, *OPTIONAL):
         if q not in tables:

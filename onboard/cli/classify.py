@@ -23,6 +23,7 @@ from onboard.cli._common import (
 from onboard.limits import MAX_FS_HZ, MAX_WINDOW_S, RIDE_GAP_S
 
 if TYPE_CHECKING:
+    from onboard.can.files import CanRides
     from onboard.classified_log import ClassifiedLog
     from onboard.curves import CurveDetectorConfig
     from onboard.pipeline import RideSettings
@@ -460,14 +461,7 @@ def _classify_can_log(src: Path, args: argparse.Namespace, vehicle: Vehicle,
 
     result = classify_can_files(files, make_session, smap, db, ride_gap_s=args.ride_gap_s,
                                 source=src, channel=args.channel)
-    notes.extend(result.notes)
-    rides = result.rides
-    last = rides[-1]
-    t_end = last.ride_start_s + last.log.duration_s
-    starts = _start_times(start, src, [r.ride_start_s for r in rides], t_end, notes)
-    return [ride.log if t == ride.log.start_time else
-            _with_start(ride.log, t, args.vehicle_id, _ride_digest(digest, ride.index))
-            for ride, t in zip(rides, starts, strict=True)]
+    return _timed_rides(result, src, args, start, notes, digest)
 
 
 def _classify_mf4(src: Path, args: argparse.Namespace, vehicle: Vehicle,
@@ -490,6 +484,13 @@ def _classify_mf4(src: Path, args: argparse.Namespace, vehicle: Vehicle,
         return session
 
     result = classify_decoded_mf4(src, cmap, make_session, ride_gap_s=args.ride_gap_s)
+    return _timed_rides(result, src, args, start, notes, digest)
+
+
+def _timed_rides(result: CanRides, src: Path, args: argparse.Namespace,
+                 start: datetime | None, notes: list[str], digest: str) -> list[ClassifiedLog]:
+    """The logs of ``result`` with their start times (given, from the bus clock, or the
+    file's mtime) and the log ids that go with them."""
     notes.extend(result.notes)
     rides = result.rides
     last = rides[-1]
