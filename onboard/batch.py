@@ -57,8 +57,10 @@ __all__ = [
     "RestartingPool",
     "content_hash",
     "find_inputs",
+    "input_stat",
     "open_executor",
     "peak_rss_mib",
+    "recording_files",
     "run_batch",
     "settings_digest",
     "summary_table",
@@ -80,15 +82,18 @@ def find_inputs(patterns: Sequence[str]) -> tuple[list[Path], Path]:
     """The files of ``patterns`` (files, folders walked recursively, globs) in order,
     without repeats, and their common folder (outputs mirror the paths below it).
     A file named is taken as it is; folders and globs give the files with a log
-    suffix (:data:`LOG_SUFFIXES`, also compressed), hidden files left out.
+    suffix (:data:`LOG_SUFFIXES`, also compressed), hidden files left out, and
+    the folder of the ``.mcap`` files they find (a recording, read as one).
 
     Raises :class:`InputError` for a pattern that matches nothing.
     """
     found: dict[Path, None] = {}
+    named: set[Path] = set()
     for pattern in patterns:
         p = Path(pattern)
         if p.is_file():
             found[p.resolve()] = None
+            named.add(p.resolve())
         elif p.is_dir():
             for f in sorted(p.rglob("*")):
                 if f.is_file() and _readable(f) and not f.name.startswith("."):
@@ -101,7 +106,7 @@ def find_inputs(patterns: Sequence[str]) -> tuple[list[Path], Path]:
             files = [h for h in hits if h.is_file() and _readable(h)]
             for h in files:
                 found[h.resolve()] = None
-    files = list(found)
+    files = _recordings(list(found), named)
     if not files:
         raise InputError(f"{' '.join(patterns)}: no readable log files (suffixes "
                          f"{' '.join(LOG_SUFFIXES)}, also compressed) found")
@@ -109,13 +114,44 @@ def find_inputs(patterns: Sequence[str]) -> tuple[list[Path], Path]:
     return files, root
 
 
+def _recordings(files: list[Path], named: set[Path]) -> list[Path]:
+    """The files with the ``.mcap`` files that a folder walk or a glob found replaced by
+    their folder: ``onboard run`` records a ride into several files that it rotates,
+    and a folder of them is one recording (as ``onboard classify FOLDER`` reads it)."""
+    out: dict[Path, None] = {}
+    for f in files:
+        if f.suffix.lower() == ".mcap" and f not in named:
+            out[f.parent] = None
+        else:
+            out[f] = None
+    return list(out)
+
+
+def recording_files(path: Path) -> list[Path]:
+    """The files of one batch input: the file itself, or a recording folder's .mcap files
+    in name order."""
+    if path.is_dir():
+        return sorted(f for f in path.glob("*.mcap") if not f.name.startswith("."))
+    return [path]
+
+
 def content_hash(path: Path) -> str:
-    """sha256 of the file's bytes (as stored: a compressed file by its compressed bytes)."""
+    """sha256 of the file's bytes (as stored: a compressed file by its compressed bytes);
+    of a recording folder, of its .mcap files' names and bytes."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        while block := fh.read(1 << 20):
-            h.update(block)
+    for f in recording_files(path):
+        if path.is_dir():
+            h.update(f.name.encode() + b"\0")
+        with open(f, "rb") as fh:
+            while block := fh.read(1 << 20):
+                h.update(block)
     return h.hexdigest()
+
+
+def input_stat(path: Path) -> tuple[int, int]:
+    """(bytes, latest mtime in ns) of a batch input (a recording folder: of its files)."""
+    stats = [f.stat() for f in recording_files(path)]
+    return sum(st.st_size for st in stats), max((st.st_mtime_ns for st in stats), default=0)
 
 
 def settings_digest(settings: dict[str, Any], files: Iterable[str | Path] = ()) -> str:
@@ -197,12 +233,12 @@ class BatchState:
     def file_hash(self, path: Path) -> str:
         """:func:`content_hash` of ``path``, from the state when its size and mtime are
         those it had when it was hashed."""
-        st = path.stat()
+        size, mtime_ns = input_stat(path)
         known = self.hashes.get(str(path))
-        if known is not None and known[:2] == [st.st_size, st.st_mtime_ns]:
+        if known is not None and known[:2] == [size, mtime_ns]:
             return str(known[2])
         digest = content_hash(path)
-        self.hashes[str(path)] = [st.st_size, st.st_mtime_ns, digest]
+        self.hashes[str(path)] = [size, mtime_ns, digest]
         self._dirty = True
         return digest
 

@@ -106,15 +106,17 @@ Archives: several INPUTs, a glob ('logs/**/*.mf4') or a folder with -o
 naming a folder classify a batch: every file alone (the same log as
 classifying it alone), folders walked for log suffixes (also compressed),
 outputs mirroring the input tree in OUTDIR (bike-7/0501.blf.gz ->
-OUTDIR/bike-7/0501.blf.gz.classified.json). --executor local:N runs N
+OUTDIR/bike-7/0501.blf.gz.classified.json); a folder of onboard run's
+rotated .mcap files is one recording (rec -> rec.recording.classified.json). --executor local:N runs N
 worker processes (each holds one file at a time), dask://HOST:PORT a Dask
 cluster whose workers see the same paths. A progress line with the time
 still to go goes to stderr, a summary (files, hours, km, rejected frames,
 every failure with its reason) to stdout. OUTDIR/.motoprofile-batch.json
 keeps the state: a second run skips every file already done (known by its
 content and the options, so a moved file is still done, an edited one is
-not) and retries the failed ones; a crashed worker's file is retried once
-at once. With --fleet URL --token-file F every new log that moves goes to
+not) and retries the failed ones. A file whose worker crashed (killed for
+memory, say) is tried once more, alone, before it is listed; the others go
+on. With --fleet URL --token-file F every new log that moves goes to
 the spool OUTDIR/spool and is uploaded by the uploader of onboard run
 (what is left there: onboard upload --spool OUTDIR/spool). One --signals
 serves the whole batch: classify CAN logs and decoded MF4s in two runs.
@@ -195,8 +197,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b = p.add_argument_group("archives (a batch: several INPUTs, a folder or a glob, -o OUTDIR)")
     b.add_argument("--executor", metavar="SPEC",
                    help="where the files are classified: local:N (N worker processes; "
-                        "default local:1), serial (in this process) or dask://HOST:PORT "
-                        "(a Dask scheduler whose workers see the same paths)")
+                        "default local:1, which keeps a crash in one file away from the "
+                        "batch), serial (in this process) or dask://HOST:PORT (a Dask "
+                        "scheduler whose workers see the same paths)")
     b.add_argument("--fleet", metavar="URL",
                    help="upload every new log to this fleet service, through a spool in "
                         "OUTDIR/spool and the uploader of onboard run")

@@ -6,7 +6,9 @@
 code, so the same logs), on the executor of ``--executor``; the state,
 progress and summary are :mod:`onboard.batch`'s. Outputs mirror the input
 tree: ``archive/bike-7/0501.blf.gz`` -> ``OUTDIR/bike-7/0501.blf.gz.classified.json``
-(several rides: ``...classified.ride-1.json``, ...).
+(several rides: ``...classified.ride-1.json``, ...); a folder of ``onboard run``
+``.mcap`` files is one recording: ``archive/bike-7/rec`` ->
+``OUTDIR/bike-7/rec.recording.classified.json``.
 
 With ``--fleet URL --token-file F`` every new log that moves goes into the
 spool ``OUTDIR/spool`` and the live unit's :class:`onboard.uploader.
@@ -31,6 +33,7 @@ from onboard.batch import (
     Progress,
     classify_error,
     find_inputs,
+    input_stat,
     open_executor,
     peak_rss_mib,
     run_batch,
@@ -52,7 +55,8 @@ _PRELOAD = ("onboard.cli.classify", "onboard.pipeline", "onboard.can.files",
 
 
 def _output_for(path: Path, root: Path, outdir: Path) -> Path:
-    return outdir / path.parent.relative_to(root) / f"{path.name}.classified.json"
+    kind = ".recording" if path.is_dir() else ""
+    return outdir / path.parent.relative_to(root) / f"{path.name}{kind}.classified.json"
 
 
 def classify_item(item: BatchItem, args: argparse.Namespace) -> BatchOutcome:
@@ -152,7 +156,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
         if state.done(key) is not None:
             skipped += 1
             continue
-        todo.append(BatchItem(f, key, _output_for(f, root, outdir), f.stat().st_size))
+        todo.append(BatchItem(f, key, _output_for(f, root, outdir), input_stat(f)[0]))
     state.save_if_changed()
     progress = Progress(len(todo), sum(i.size_bytes for i in todo),
                         enabled=not args.quiet and not args.json)

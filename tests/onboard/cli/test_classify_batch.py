@@ -316,3 +316,34 @@ def test_a_killed_worker_does_not_end_the_batch(tmp_path: Path, monkeypatch) -> 
     assert got["kill"].attempts == 2
     assert [got[i.key].status for i in items if i.key != "kill"] == ["done"] * 5
     sys.modules.pop("batch_crash_helper", None)
+
+
+def test_a_folder_of_rotated_mcap_files_is_one_recording(tmp_path: Path, rides,
+                                                         capsys) -> None:
+    # onboard run rotates its MCAP files: a ride spans several, and the folder is one
+    # recording, classified as onboard classify FOLDER does (not file by file).
+    import numpy as np
+
+    from onboard.can.dbc import DEMO_DBC, load_dbc
+    from onboard.can.mcap_format import McapRecorder
+    from onboard.can.synth import ride_frames
+    from onboard.testing import Leg, scenario_ride
+    from onboard.vehicle import default_vehicle
+
+    rec_dir = tmp_path / "archive" / "bike-1" / "rec"
+    ride = scenario_ride(default_vehicle(), [Leg(200, "C", 10.0)], seed=2)
+    frames = ride_frames(ride, load_dbc(DEMO_DBC), start_s=1777624200.0)
+    rec = McapRecorder(rec_dir, max_s=8.0)
+    for k in range(0, len(frames), 2000):
+        rec.on_frames(frames.select(np.arange(k, min(k + 2000, len(frames)))))
+    rec.stop()
+    assert len(rec.files) >= 2
+    shutil.copy(rides / "a.blf", tmp_path / "archive" / "bike-1" / "a.blf")
+    out = tmp_path / "out"
+    assert main(["onboard", "classify", str(tmp_path / "archive"), "-o", str(out),
+                 "--executor", "serial", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["files"] == 2 and doc["classified"] == 2
+    got = out / "rec.recording.classified.json"  # below the inputs' common folder, bike-1
+    assert got.read_bytes() == _single(rec_dir, tmp_path / "alone.json")
+    assert not list(out.rglob("*.mcap.classified.json"))
