@@ -21,12 +21,21 @@ modules outside this package):
 - :mod:`~onboard.can.mcap_format`: MCAP schemas, :class:`McapRecorder`,
   the recovering reader :func:`read_recording`.
 - :mod:`~onboard.can.formats` (+ :mod:`~onboard.can.blf`): the suffix table
-  and :func:`open_reader` for every log format.
+  and :func:`open_reader` for every log format, compressed too
+  (:mod:`onboard.compression`), one bus of several (``channel``).
+- :mod:`~onboard.can.mf4`: decoded-signal MF4 files: the channel map, units.
 - :mod:`~onboard.can.session`: :class:`RideSession`, decode -> resample ->
   classify -> listeners.
+- :mod:`~onboard.can.files`: a log file's (or a decoded MF4's) rides, cut at
+  long gaps, each through its own session.
+- :mod:`~onboard.can.pycan_adapter`: the one place that overrides python-can
+  internals (SocketCAN drop counts, loopback multicast), with the version
+  range it was checked against.
 - :mod:`~onboard.can.live`: :func:`open_bus`, :class:`BusReader`,
-  :func:`af_can_available`.
+  :func:`af_can_available`, python-can's own configuration.
 - :mod:`~onboard.can.runner`: :class:`LiveRunner`, the loop of ``onboard run``.
+- :mod:`~onboard.can.foxglove_view`: the live view over the Foxglove
+  WebSocket protocol (``onboard run --foxglove``).
 - :mod:`~onboard.can.synth`: a simulated motorcycle's bus (``onboard simulate``).
 
 Nothing here imports :mod:`fleet` or :mod:`replay`; uploading logs from the
