@@ -12,7 +12,8 @@ a different road (its own seed, a C and a D leg with curves), about
 ``--minutes`` long at the demo bus's 200 Hz. Then, each in its own process,
 the same archive is classified by ``onboard classify DIR -o OUT --executor
 serial`` (the peer: one process, measured in the same run) and ``--executor
-local:2``. Printed: wall time and files/min of both, the speed-up, the peak
+local:2``. Printed: wall time and files/min of both, the CPU time they used (so the
+cores local:2 really got on a shared machine), the speed-up, the peak
 resident memory of every worker (from the batch state, where each file
 records its worker's peak so far) next to the peer's, and whether all logs
 are byte for byte the same in both runs and as ``onboard classify FILE``
@@ -56,19 +57,35 @@ def _generate(cache: Path, n: int, minutes: float) -> list[Path]:
     return files
 
 
-def _batch(archive: Path, out: Path, executor: str) -> tuple[float, float, int]:
-    """(wall s, peak RSS of the batch process itself in MiB, exit code)."""
+def _batch(archive: Path, out: Path, executor: str) -> tuple[float, float, float, int]:
+    """(wall s, CPU s of the batch and its workers, peak RSS of the batch process in MiB,
+    exit code)."""
+    before = os.times()
     t = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "motoprofile", "onboard", "classify",
                              str(archive), "-o", str(out), "--executor", executor, "--quiet"],
                             stdout=subprocess.DEVNULL)
     _, status, usage = os.wait4(proc.pid, 0)
-    return time.perf_counter() - t, usage.ru_maxrss / 1024.0, os.waitstatus_to_exitcode(status)
+    wall = time.perf_counter() - t
+    # The workers are the batch process's children: their CPU time is in its usage.
+    after = os.times()
+    cpu = (after.children_user - before.children_user
+           + after.children_system - before.children_system)
+    return wall, cpu, usage.ru_maxrss / 1024.0, os.waitstatus_to_exitcode(status)
+
+
+def _state(out: Path) -> list[dict]:
+    return list(json.loads((out / ".motoprofile-batch.json").read_text())["files"].values())
 
 
 def _worker_peaks(out: Path) -> list[float]:
-    state = json.loads((out / ".motoprofile-batch.json").read_text())
-    return [v["peak_rss_mib"] for v in state["files"].values()]
+    return [v["peak_rss_mib"] for v in _state(out)]
+
+
+def _worker_cpu_s(out: Path) -> float:
+    """CPU time the workers spent on the files (recorded per file in the state); the
+    pool's workers are the fork server's children, which no one here waits for."""
+    return sum(v["cpu_s"] for v in _state(out))
 
 
 def main() -> None:
@@ -89,14 +106,17 @@ def main() -> None:
         archive.mkdir()
         for f in files:
             os.symlink(f, archive / f.name)
-        one, one_rss, rc1 = _batch(archive, Path(tmp) / "serial", "serial")
-        two, two_rss, rc2 = _batch(archive, Path(tmp) / "local2", "local:2")
+        one, one_cpu, one_rss, rc1 = _batch(archive, Path(tmp) / "serial", "serial")
+        two, two_cpu, two_rss, rc2 = _batch(archive, Path(tmp) / "local2", "local:2")
+        two_cpu += _worker_cpu_s(Path(tmp) / "local2")
         n = len(files)
-        print(f"serial (peer): {one:7.1f} s, {60 * n / one:6.1f} files/min, peak "
-              f"{one_rss:.0f} MiB (exit {rc1})")
-        print(f"local:2:       {two:7.1f} s, {60 * n / two:6.1f} files/min, batch process "
-              f"{two_rss:.0f} MiB (exit {rc2})")
-        print(f"speed-up local:2 / serial: {one / two:.2f}x (goal >= 1.6x)")
+        print(f"serial (peer): {one:7.1f} s, {60 * n / one:6.1f} files/min, CPU {one_cpu:.1f} s "
+              f"({one_cpu / one:.2f} cores), peak {one_rss:.0f} MiB (exit {rc1})")
+        print(f"local:2:       {two:7.1f} s, {60 * n / two:6.1f} files/min, CPU {two_cpu:.1f} s "
+              f"({two_cpu / two:.2f} cores), batch process {two_rss:.0f} MiB (exit {rc2})")
+        print(f"speed-up local:2 / serial: {one / two:.2f}x (goal >= 1.6x); on a shared "
+              f"machine the cores local:2 got are the limit (load average now "
+              f"{os.getloadavg()[0]:.1f})")
         peaks = sorted(_worker_peaks(Path(tmp) / "local2"))
         alone_peak = max(_worker_peaks(Path(tmp) / "serial"))
         print(f"memory per worker (local:2): peak {peaks[-1]:.0f} MiB, median after a file "

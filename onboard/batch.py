@@ -188,6 +188,8 @@ class BatchOutcome:
     notes: list[str] = field(default_factory=list)
     attempts: int = 1
     seconds_taken: float = 0.0
+    #: CPU time the worker spent on it (s).
+    cpu_s: float = 0.0
     #: Peak resident memory of the process that classified it, so far (MiB).
     peak_rss_mib: float = 0.0
 

@@ -107,9 +107,9 @@ naming a folder classify a batch: every file alone (the same log as
 classifying it alone), folders walked for log suffixes (also compressed),
 outputs mirroring the input tree in OUTDIR (bike-7/0501.blf.gz ->
 OUTDIR/bike-7/0501.blf.gz.classified.json); a folder of onboard run's
-rotated .mcap files is one recording (rec -> rec.recording.classified.json). --executor local:N runs N
-worker processes (each holds one file at a time), dask://HOST:PORT a Dask
-cluster whose workers see the same paths. A progress line with the time
+rotated .mcap files is one recording (rec -> rec.recording.classified.json).
+--executor local:N runs N worker processes (each holds one file at a time),
+dask://HOST:PORT a Dask cluster whose workers see the same paths. A progress line with the time
 still to go goes to stderr, a summary (files, hours, km, rejected frames,
 every failure with its reason) to stdout. OUTDIR/.motoprofile-batch.json
 keeps the state: a second run skips every file already done (known by its

@@ -70,6 +70,7 @@ def classify_item(item: BatchItem, args: argparse.Namespace) -> BatchOutcome:
     from onboard.cli.classify import classify_input, write_rides
 
     t0 = time.monotonic()
+    c0 = time.process_time()
     try:
         vehicle = load_vehicle_argument(args)
         rides, notes = classify_input(item.path, args, vehicle, None)
@@ -78,14 +79,16 @@ def classify_item(item: BatchItem, args: argparse.Namespace) -> BatchOutcome:
                               table=args.format == "parquet")
     except OnboardError as exc:
         return BatchOutcome(str(item.path), "failed", reason=_reason(exc, item.path),
-                            seconds_taken=time.monotonic() - t0, peak_rss_mib=peak_rss_mib())
+                            seconds_taken=time.monotonic() - t0,
+                            cpu_s=time.process_time() - c0, peak_rss_mib=peak_rss_mib())
     logs = [log for log, _, _ in written]
     return BatchOutcome(
         str(item.path), "done", outputs=[str(p) for _, p, _ in written], rides=len(logs),
         duration_s=sum(log.duration_s for log in logs),
         distance_m=sum(log.distance_m for log in logs),
         rejected_frames=sum(sum(log.rejected_frames.values()) for log in logs),
-        notes=notes, seconds_taken=time.monotonic() - t0, peak_rss_mib=peak_rss_mib())
+        notes=notes, seconds_taken=time.monotonic() - t0, cpu_s=time.process_time() - c0,
+        peak_rss_mib=peak_rss_mib())
 
 
 def _reason(exc: BaseException, path: Path) -> str:
