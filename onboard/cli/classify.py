@@ -18,11 +18,12 @@ from onboard.cli._common import (
     load_can_arguments,
     load_vehicle_argument,
     parse_utc,
-    print_json,
 )
 from onboard.limits import MAX_FS_HZ, MAX_WINDOW_S, RIDE_GAP_S
+from onboard.outfiles import print_json
 
 if TYPE_CHECKING:
+    from onboard.can.files import CanRides
     from onboard.classified_log import ClassifiedLog
     from onboard.curves import CurveDetectorConfig
     from onboard.pipeline import RideSettings
@@ -50,11 +51,25 @@ once a second. A t_s beyond 2100 (4.1e9 s) is refused, naming the row.
 
 Or INPUT is a CAN log: .asc (absolute time stamps), .blf, candump .log,
 .trc, python-can's .csv (told apart by its header "timestamp,arbitration_id,
-..."), .mf4 (pip install 'motoprofile[mf4]'), or a motoprofile .mcap
-recording (a directory of .mcap files is read in name order). Frames are
-decoded with --dbc and mapped to the quantities above with --signals (a TOML
-signal map: quantity -> DBC message and signal, scale, offset); both default
-to the shipped demo bus. Unknown ids, error frames, wrong DLCs and values
+..."), .mf4 bus logging (pip install 'motoprofile[mf4]'), or a motoprofile
+.mcap recording (a directory of .mcap files is read in name order). Frames
+are decoded with --dbc and mapped to the quantities above with --signals (a
+TOML signal map: quantity -> DBC message and signal, scale, offset); both
+default to the shipped demo bus. A log with several buses: --channel N
+reads one (BLF, ASC, TRC: 1 = CAN 1; MF4: its BusChannel; candump: the
+interface name, e.g. can1).
+
+Or INPUT is an MF4 of decoded signals (CANape, INCA, a data logger): then
+--signals is a channel map naming MF4 channels,
+    [signals.speed_mps]
+    channel = "VehSpd"
+    scale = 0.2777777778   # SI = value * scale + offset
+    unit = "km/h"          # optional: the unit the channel must carry
+and where the file states a channel's unit it must fit the scale (km/h needs
+0.27777...). Channels at different rates are resampled like CAN signals.
+
+Every input may be compressed (.gz .bz2 .xz .zst after its own suffix):
+it is read as a stream, never unpacked to disk. Unknown ids, error frames, wrong DLCs and values
 outside the DBC range are counted in the log; a damaged or truncated file is
 read up to the damage and the loss is reported.
 
@@ -86,6 +101,26 @@ atan(v^2 / (g R)), e.g. 10 m/s on a 40 m radius: 14 deg, 8 m/s on 60 m: 6 deg
 Outputs are checked before anything is read (the folder must exist, the
 input is never overwritten) and written through a temporary file, so an
 interrupted run leaves no half file.
+
+Archives: several INPUTs, a glob ('logs/**/*.mf4') or a folder with -o
+naming a folder classify a batch: every file alone (the same log as
+classifying it alone), folders walked for log suffixes (also compressed),
+outputs mirroring the input tree in OUTDIR (bike-7/0501.blf.gz ->
+OUTDIR/bike-7/0501.blf.gz.classified.json); a folder of onboard run's
+rotated .mcap files is one recording (rec -> rec.recording.classified.json).
+--executor local:N runs N worker processes (each holds one file at a time),
+dask://HOST:PORT a Dask cluster whose workers see the same paths. A progress line with the time
+still to go goes to stderr, a summary (files, hours, km, rejected frames,
+every failure with its reason) to stdout. OUTDIR/.motoprofile-batch.json
+keeps the state: a second run skips every file already done (known by its
+content and the options, so a moved file is still done, an edited one is
+not) and retries the failed ones. A file whose worker crashed (killed for
+memory, say) is tried once more, alone, before it is listed; the others go
+on. With --fleet URL --token-file F every new log that moves goes to
+the spool OUTDIR/spool and is uploaded by the uploader of onboard run
+(what is left there: onboard upload --spool OUTDIR/spool). One --signals
+serves the whole batch: classify CAN logs and decoded MF4s in two runs.
+Exit 0: every file done; 1: some failed (listed); 2: the command cannot run.
 """
 
 EPILOG = """\
@@ -102,6 +137,8 @@ examples:
       # the same classes from the CAN log (any DBC with a signal map that fits it)
   motoprofile onboard classify recording/ride-20260501T083000Z-0001.mcap
       # an onboard run recording: writes recording/ride-20260501T083000Z-0001.classified.json
+  motoprofile onboard classify ride.blf ride.csv -o logs --executor local:2
+      # a batch: logs/ride.blf.classified.json and logs/ride.csv.classified.json, a summary
 """
 
 
@@ -109,14 +146,20 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("classify", help="classify a ride's road roughness and curves",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="INPUT",
-                   help="decoded-signal CSV or CAN log (.asc .blf .log .trc .csv .mf4 .mcap)")
-    p.add_argument("-o", "--output", metavar="OUT.json",
+    p.add_argument("input", metavar="INPUT", nargs="+",
+                   help="decoded-signal CSV or MF4, or CAN log (.asc .blf .log .trc .csv .mf4 "
+                        ".mcap), each optionally .gz .bz2 .xz .zst; several, folders or "
+                        "globs: a batch (see 'Archives' above)")
+    p.add_argument("-o", "--output", metavar="OUT.json|OUTDIR",
                    help="where to write the classified log (default: INPUT with the "
                         "suffix .classified.json); the folder must exist. Several rides "
-                        "in INPUT: OUT.ride-1.json, OUT.ride-2.json, ...")
+                        "in INPUT: OUT.ride-1.json, OUT.ride-2.json, ... A batch: the "
+                        "output folder (made if missing, its parent must exist)")
     add_vehicle_argument(p)
     add_can_arguments(p)
+    p.add_argument("--channel", metavar="N",
+                   help="read only this bus of a multi-bus CAN log: BLF, ASC, TRC 1 = CAN 1; "
+                        "MF4 its BusChannel; candump the interface name (can1)")
     add_vehicle_id_argument(p)
     p.add_argument("--start-time", metavar="ISO8601",
                    help="UTC time of the first sample; default: t_s itself when it "
@@ -147,6 +190,24 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "rides: PNG.ride-1.png, ...")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary on stdout instead of text")
+    p.add_argument("--format", choices=("json", "parquet"), default="json",
+                   help="json: the classified log only (default); parquet: also its "
+                        "per-second records as OUT.parquet beside OUT.json, one row a "
+                        "second, for pandas and polars (pip install 'motoprofile[parquet]')")
+    b = p.add_argument_group("archives (a batch: several INPUTs, a folder or a glob, -o OUTDIR)")
+    b.add_argument("--executor", metavar="SPEC",
+                   help="where the files are classified: local:N (N worker processes; "
+                        "default local:1, which keeps a crash in one file away from the "
+                        "batch), serial (in this process) or dask://HOST:PORT (a Dask "
+                        "scheduler whose workers see the same paths)")
+    b.add_argument("--fleet", metavar="URL",
+                   help="upload every new log to this fleet service, through a spool in "
+                        "OUTDIR/spool and the uploader of onboard run")
+    b.add_argument("--token-file", metavar="FILE",
+                   help="vehicle token for --fleet (motoprofile fleet token create)")
+    b.add_argument("--insecure-http", action="store_true",
+                   help="allow a plain http:// --fleet on another machine")
+    b.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     return p
 
 
@@ -154,36 +215,33 @@ def run(args: argparse.Namespace) -> int:
     from onboard.errors import InputError
     from onboard.outfiles import check_output
 
+    if is_batch(args):
+        from onboard.cli.classify_batch import run_batch_command
+
+        return run_batch_command(args)
     # Everything that can be refused is refused before the (slow) imports and reading.
-    src = Path(args.input)
+    src = Path(args.input[0])
     if not src.exists():
         raise InputError(f"{src}: no such file")
     check_vehicle_id(args.vehicle_id)
     _check_rates(args)
     out = check_output(args.output or src.with_suffix(".classified.json"), "-o", [src])
     plot = (check_output(args.plot, "--plot", [src], [("-o", out)]) if args.plot else None)
+    if args.format == "parquet":
+        from onboard.tables import pyarrow_or_error
+
+        pyarrow_or_error("--format parquet")
+        check_output(out.with_suffix(".parquet"), "-o", [src], [("-o", out)])
     start = parse_utc(args.start_time) if args.start_time else None
 
-    from onboard.can.formats import is_can_log
     from onboard.classified_log import summarise
-    from onboard.pipeline import RideSettings
-    from onboard.roughness import RoughnessConfig
 
     vehicle = load_vehicle_argument(args)
-    settings = RideSettings(roughness=RoughnessConfig(window_s=args.window_s),
-                            curves=_curve_config(args, vehicle))
-    notes: list[str] = []
-    if src.is_dir() or is_can_log(src):
-        rides = _classify_can_log(src, args, vehicle, settings, start, notes)
-    else:
-        rides = _classify_csv(src, args, vehicle, settings, start, notes)
-    for i, log in enumerate(rides):
-        if not any(r.speed_mps is not None and r.speed_mps >= 2.5 for r in log.seconds):
-            notes.append(("the ride" if len(rides) == 1 else f"ride {i + 1}")
-                         + " never moves faster than 2.5 m/s: nothing to classify")
-    written = _write(rides, out, plot, [src])
+    rides, notes = classify_input(src, args, vehicle, start)
+    written = _write(rides, out, plot, [src], table=args.format == "parquet")
     if args.json:
-        docs = [summary_json(log, path, png, []) for log, path, png in written]
+        docs = [summary_json(log, path, png, [], table=args.format == "parquet")
+                for log, path, png in written]
         doc = {**docs[0], "notes": notes, "rides": docs}
         print_json(doc)
     else:
@@ -193,10 +251,81 @@ def run(args: argparse.Namespace) -> int:
             print(summarise(log))
         for note in notes:
             print(f"note: {note}")
-        files = [str(p) for _, path, png in written for p in (path, png) if p]
+        tables = [path.with_suffix(".parquet") for _, path, _ in written
+                  if args.format == "parquet"]
+        files = [str(p) for _, path, png in written for p in (path, png) if p] + [
+            str(t) for t in tables]
         print("wrote " + (" and ".join(files) if len(files) <= 2 else ", ".join(files)))
     sys.stdout.flush()
     return 0
+
+
+def is_batch(args: argparse.Namespace) -> bool:
+    """Whether the command line asks for a batch: several INPUTs, a glob, a folder with
+    -o naming a folder, or a batch option (--executor, --fleet)."""
+    if len(args.input) > 1 or args.executor or args.fleet or args.token_file:
+        return True
+    src = Path(args.input[0])
+    if not src.exists() and any(c in args.input[0] for c in "*?["):
+        return True
+    out = args.output
+    return src.is_dir() and out is not None and (Path(out).is_dir() or out.endswith("/"))
+
+
+def classify_input(src: Path, args: argparse.Namespace, vehicle: Vehicle,
+                   start: datetime | None) -> tuple[list[ClassifiedLog], list[str]]:
+    """The rides of one input (a file, or a folder of .mcap recordings) and notes."""
+    from onboard.errors import ConfigError
+    from onboard.pipeline import RideSettings
+    from onboard.roughness import RoughnessConfig
+
+    settings = RideSettings(roughness=RoughnessConfig(window_s=args.window_s),
+                            curves=_curve_config(args, vehicle))
+    notes: list[str] = []
+    kind = input_kind(src, args.signals)
+    if kind != "can" and args.channel is not None:
+        raise ConfigError(f"--channel {args.channel}: {src} holds decoded signals, not the "
+                          "frames of a bus; leave --channel out")
+    if kind == "mf4":
+        rides = _classify_mf4(src, args, vehicle, settings, start, notes)
+    elif kind == "can":
+        rides = _classify_can_log(src, args, vehicle, settings, start, notes)
+    else:
+        rides = _classify_csv(src, args, vehicle, settings, start, notes)
+    for i, log in enumerate(rides):
+        if not any(r.speed_mps is not None and r.speed_mps >= 2.5 for r in log.seconds):
+            notes.append(("the ride" if len(rides) == 1 else f"ride {i + 1}")
+                         + " never moves faster than 2.5 m/s: nothing to classify")
+    return rides, notes
+
+
+def write_rides(rides: list[ClassifiedLog], out: Path, inputs: list[Path],
+                table: bool = False) -> list[tuple[ClassifiedLog, Path, Path | None]]:
+    """Write every ride's log atomically (several rides: numbered names); ``table``:
+    also its per-second records as Parquet beside it (``.parquet`` for ``.json``)."""
+    return _write(rides, out, None, inputs, table=table)
+
+
+def input_kind(src: Path, signals: str | None) -> str:
+    """How ``src`` is read: ``"can"`` (frames: a CAN log or a folder of recordings),
+    ``"mf4"`` (decoded-signal MF4) or ``"csv"`` (decoded-signal CSV)."""
+    from onboard.can.formats import is_can_log
+    from onboard.compression import split_suffix
+    from onboard.errors import ConfigError
+
+    if src.is_dir():
+        return "can"
+    if split_suffix(src)[0] == ".mf4":
+        from onboard.can.mf4 import is_bus_logging, is_channel_map
+
+        if signals and is_channel_map(signals):
+            return "mf4"
+        if is_bus_logging(src):
+            return "can"
+        raise ConfigError(f"{src}: this MF4 holds decoded signals, not CAN frames; give "
+                          "--signals with a channel map ([signals.speed_mps] channel = "
+                          "\"<MF4 channel>\", scale, offset; see onboard classify --help)")
+    return "can" if is_can_log(src) else "csv"
 
 
 def _curve_config(args: argparse.Namespace, vehicle: Vehicle) -> CurveDetectorConfig:
@@ -231,9 +360,10 @@ def _check_rates(args: argparse.Namespace) -> None:
                           f"{args.max_gap_s:g}: a gap that ends a ride cannot be interpolated")
 
 
-def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None,
-           inputs: list[Path]) -> list[tuple[ClassifiedLog, Path, Path | None]]:
-    """Write every ride's log (and plot) atomically; several rides get numbered names."""
+def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None, inputs: list[Path],
+           table: bool = False) -> list[tuple[ClassifiedLog, Path, Path | None]]:
+    """Write every ride's log (and plot, and Parquet table) atomically; several rides get
+    numbered names."""
     from onboard.classified_log import write_classified_log
     from onboard.outfiles import atomic_output, check_output, numbered_path
 
@@ -244,6 +374,10 @@ def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None,
             path = check_output(numbered_path(out, i + 1), "-o", inputs)
             png = check_output(numbered_path(plot, i + 1), "--plot", inputs) if plot else None
         write_classified_log(path, log)
+        if table:
+            from onboard.tables import write_seconds_parquet
+
+            write_seconds_parquet(check_output(path.with_suffix(".parquet"), "-o", inputs), log)
         if png is not None:
             from onboard.plots import plot_classified_log
 
@@ -329,7 +463,37 @@ def _classify_can_log(src: Path, args: argparse.Namespace, vehicle: Vehicle,
         return session
 
     result = classify_can_files(files, make_session, smap, db, ride_gap_s=args.ride_gap_s,
-                                source=src)
+                                source=src, channel=args.channel)
+    return _timed_rides(result, src, args, start, notes, digest)
+
+
+def _classify_mf4(src: Path, args: argparse.Namespace, vehicle: Vehicle,
+                  settings: RideSettings, start: datetime | None,
+                  notes: list[str]) -> list[ClassifiedLog]:
+    from onboard.can.files import classify_decoded_mf4
+    from onboard.can.mf4 import load_channel_map
+    from onboard.can.session import RideSession
+
+    cmap = load_channel_map(args.signals)
+    digest = _file_digest([src])
+    made: list[RideSession] = []
+
+    def make_session() -> RideSession:
+        session = RideSession(None, cmap, vehicle, fs_hz=args.fs_hz, max_gap_s=args.max_gap_s,
+                              vehicle_id=args.vehicle_id,
+                              source_digest=_ride_digest(digest, len(made)),
+                              settings=settings, max_jump_s=args.ride_gap_s)
+        made.append(session)
+        return session
+
+    result = classify_decoded_mf4(src, cmap, make_session, ride_gap_s=args.ride_gap_s)
+    return _timed_rides(result, src, args, start, notes, digest)
+
+
+def _timed_rides(result: CanRides, src: Path, args: argparse.Namespace,
+                 start: datetime | None, notes: list[str], digest: str) -> list[ClassifiedLog]:
+    """The logs of ``result`` with their start times (given, from the bus clock, or the
+    file's mtime) and the log ids that go with them."""
     notes.extend(result.notes)
     rides = result.rides
     last = rides[-1]
@@ -352,7 +516,7 @@ def _with_start(log: ClassifiedLog, start: datetime, vehicle_id: str,
 
 
 def summary_json(log: ClassifiedLog, out: Path, plot: Path | None,
-                 notes: list[str]) -> dict[str, Any]:
+                 notes: list[str], table: bool = False) -> dict[str, Any]:
     """The ``--json`` summary of one ride: where its log is and its headline numbers."""
     from collections import Counter
 
@@ -360,6 +524,7 @@ def summary_json(log: ClassifiedLog, out: Path, plot: Path | None,
     return {
         "output": str(out),
         "plot": str(plot) if plot else None,
+        "table": str(out.with_suffix(".parquet")) if table else None,
         "log_id": log.log_id,
         "vehicle_id": log.vehicle_id,
         "start_time": log.start_time.isoformat().replace("+00:00", "Z"),

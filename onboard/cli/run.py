@@ -18,11 +18,14 @@ from onboard.cli._common import (
     load_can_arguments,
     load_vehicle_argument,
     parse_bus_options,
-    print_json,
 )
+from onboard.outfiles import print_json
 
 DESCRIPTION = """\
-Attach to a CAN bus through any python-can interface, decode the frames with
+Attach to a CAN bus through any python-can interface (--bus, or without it
+python-can's own configuration as can.Bus() reads it: CAN_INTERFACE,
+CAN_CHANNEL, CAN_BITRATE, ~/.canrc, ~/can.conf, /etc/can.conf, can.ini on
+Windows; --bus-option keywords win over it), decode the frames with
 --dbc and --signals, classify the road roughness (ISO 8608) and the curves
 every second while riding, record everything to MCAP, and at the end of a
 ride write the classified log into the spool directory, from where the
@@ -44,6 +47,12 @@ yet (an interface that is down) is retried, and the status line shows each
 attempt. A needed signal that never arrives is named after
 --signal-timeout-s. The MCAP files in --record rotate by size and time and
 are fsync'd every --flush-s, so a power cut loses at most a few seconds.
+
+With --foxglove [PORT] the ride is served live over the Foxglove WebSocket
+protocol: in Foxglove, open a connection to ws://<this unit>:PORT and plot
+/signals.speed_mps, /signals.susp_front_m, /signals.lean_rad (one message
+per sample), /classes.class (one per second), /curves and /gps on a map;
+the topics and schemas are the MCAP recording's, so one layout serves both.
 
 With --fleet URL --token-file F an uploader thread sends the spool to the
 fleet service while riding (what `onboard upload` does: retries with
@@ -70,7 +79,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="classify live from a CAN bus, record MCAP, spool logs",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_bus_arguments(p, required=True)
+    add_bus_arguments(p, default="default: python-can's own configuration (CAN_INTERFACE, "
+                                  "CAN_CHANNEL, CAN_BITRATE, ~/.canrc, ...), as can.Bus() "
+                                  "reads it")
     add_can_arguments(p)
     add_vehicle_argument(p)
     add_vehicle_id_argument(p)
@@ -91,6 +102,16 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="name a needed signal that has not arrived after this long, s "
                         "(default: %(default)s)")
     p.add_argument("--once", action="store_true", help="exit after the first ride")
+    p.add_argument("--foxglove", nargs="?", type=int, const=8765, metavar="PORT",
+                   help="serve the live signals (speed, travel, lean), classes, curves and "
+                        "GPS over the Foxglove WebSocket protocol on PORT (default 8765): "
+                        "in Foxglove, Open connection -> ws://<this unit>:PORT; the topics "
+                        "are those of the MCAP recording (pip install "
+                        "'motoprofile[foxglove]')")
+    p.add_argument("--foxglove-host", default="0.0.0.0", metavar="HOST",
+                   help="address the Foxglove server listens on (default: %(default)s, every "
+                        "interface, so a laptop beside the bike connects; 127.0.0.1 keeps it "
+                        "on this machine)")
     p.add_argument("--fleet", metavar="URL",
                    help="upload spooled logs to this fleet service while running")
     p.add_argument("--token-file", metavar="FILE",
@@ -138,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
     from onboard.can.live import (
         TRY_WITHOUT_HARDWARE,
         BusReader,
+        bus_from_config,
         can_filters_for,
         open_bus,
         parse_bus_spec,
@@ -151,16 +173,23 @@ def run(args: argparse.Namespace) -> int:
     from onboard.spool import Spool
     from onboard.uploader import BackgroundUploader, check_fleet_url, read_token_file
 
+    options = parse_bus_options(args.bus_option)
+    if args.bus is None:  # python-can's own configuration, as can.Bus() reads it
+        args.bus, configured = bus_from_config(options)
+        options = {**configured, **options}
     interface, _ = parse_bus_spec(args.bus)
     check_vehicle_id(args.vehicle_id)
     _check_folders(args)
+    # Every argument is checked before anything starts (recorder, bus, signal
+    # handlers, uploader thread): a refusal leaves nothing to undo.
+    if args.max_queue < 1:
+        raise ConfigError("--max-queue must be at least 1")
     if (args.fleet is None) != (args.token_file is None):
         raise ConfigError("--fleet and --token-file go together: the fleet needs the "
                           "vehicle's token (motoprofile fleet token create --scope vehicle)")
     token = read_token_file(args.token_file) if args.token_file else None
     if args.fleet:
         check_fleet_url(args.fleet, args.insecure_http)
-    options = parse_bus_options(args.bus_option)
     db, smap = load_can_arguments(args)
     if args.only_mapped_ids:
         options.setdefault("can_filters", can_filters_for(db, smap))
@@ -200,6 +229,19 @@ def run(args: argparse.Namespace) -> int:
                "line shows each attempt)")
         first = []
 
+    view = None
+    if args.foxglove is not None:
+        from onboard.can.foxglove_view import FoxgloveView
+
+        try:
+            view = FoxgloveView(args.foxglove, host=args.foxglove_host)
+        except ConfigError:
+            for bus in first:
+                bus.shutdown()
+            raise
+        notice(f"Foxglove live view: ws://{args.foxglove_host}:{view.port} (Foxglove: Open "
+               "connection -> Foxglove WebSocket)")
+
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -215,8 +257,6 @@ def run(args: argparse.Namespace) -> int:
     def open_fn() -> Any:
         return first.pop() if first else open_bus(args.bus, options)
 
-    if args.max_queue < 1:
-        raise ConfigError("--max-queue must be at least 1")
     reader = BusReader(open_fn, max_queue=args.max_queue).start()
     try:
         hint = (" python-can's virtual bus only joins buses inside one process: onboard "
@@ -227,10 +267,13 @@ def run(args: argparse.Namespace) -> int:
                             once=args.once, signal_timeout_s=args.signal_timeout_s,
                             status=status, notice=notice,
                             status_interval_s=args.status_interval_s,
-                            on_spooled=None if uploader is None else lambda _p: uploader.wake())
+                            on_spooled=None if uploader is None else lambda _p: uploader.wake(),
+                            listeners=[view] if view is not None else [])
         result = runner.run(stop)
     finally:
         reader.stop()
+        if view is not None:
+            view.stop()
         left = uploader.stop(args.upload_grace_s) if uploader else None
         for s, h in old.items():
             signal.signal(s, h)
@@ -242,6 +285,8 @@ def run(args: argparse.Namespace) -> int:
             "reconnects": reader.reconnects, "spooled": [str(p) for p in result.spooled],
             "log_ids": [log.log_id for log in result.logs], "end_reasons": result.end_reasons,
             "rides_without_motion": result.rides_without_motion, "recordings": files,
+            "foxglove": None if view is None else {"host": args.foxglove_host,
+                                                   "port": view.port},
             "upload": None if uploader is None else {
                 "fleet": args.fleet, "uploaded": uploader.uploaded,
                 "already_stored": uploader.already_stored,

@@ -14,9 +14,9 @@ from onboard.cli._common import (
     load_vehicle_argument,
     parse_bus_options,
     parse_utc,
-    print_json,
 )
 from onboard.errors import ConfigError
+from onboard.outfiles import print_json
 
 if TYPE_CHECKING:
     from onboard.can.frames import FrameBatch

@@ -85,6 +85,32 @@ def test_run_on_a_virtual_bus_spools_the_ride(tmp_path: Path, capsys) -> None:
     assert _classes(read_classified_log(out)) == _classes(log)
 
 
+def test_without_bus_python_can_s_configuration_picks_it(tmp_path: Path, capsys,
+                                                         monkeypatch) -> None:
+    # Issue 18 item 4: no --bus: python-can's own configuration, as can.Bus() reads it.
+    for var in ("CAN_INTERFACE", "CAN_CHANNEL", "CAN_BITRATE", "CAN_CONFIG"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setattr(can, "rc", {})
+    monkeypatch.setattr(can.util, "CONFIG_FILES", ["~/.canrc"])
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "no --bus and no bus in python-can's configuration" in err
+    assert len(err.strip().splitlines()) == 1
+    (tmp_path / ".canrc").write_text("[default]\ninterface = virtual\nchannel = from-rc\n")
+    from onboard.can.dbc import load_dbc
+
+    ride = scenario_ride(default_vehicle(), [Leg(120, "C", 10.0)], seed=3)
+    _send_when_listened("from-rc", ride_frames(ride, load_dbc(DEMO_DBC), start_s=1777624200.0))
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "spool"),
+                 "--no-record", "--json", "--quiet"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["bus"] == "virtual:from-rc" and len(doc["spooled"]) == 1
+    monkeypatch.setenv("CAN_INTERFACE", "warp_drive")
+    assert main(["onboard", "run", "--once", "--spool", str(tmp_path / "s")]) == 2
+    assert "names the interface 'warp_drive'" in capsys.readouterr().err
+
+
 def test_bad_bus_and_map_are_clear_errors(tmp_path: Path, capsys) -> None:
     assert main(["onboard", "run", "--bus", "nosuch:0", "--spool", str(tmp_path)]) == 2
     assert "unknown python-can interface" in capsys.readouterr().err
@@ -93,6 +119,22 @@ def test_bad_bus_and_map_are_clear_errors(tmp_path: Path, capsys) -> None:
     assert main(["onboard", "run", "--bus", "virtual:x", "--signals", str(bad),
                  "--spool", str(tmp_path)]) == 2
     assert "'Imu2' is not in the DBC" in capsys.readouterr().err
+
+
+def test_a_bad_max_queue_is_refused_before_anything_starts(tmp_path: Path, capsys) -> None:
+    # Issue 19 item 7: checked with the other arguments, before the recorder,
+    # the bus, the signal handlers and the uploader thread: nothing to undo.
+    import signal
+    import threading
+
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    threads = threading.active_count()
+    assert main(["onboard", "run", "--bus", "virtual:maxq", "--max-queue", "0",
+                 "--spool", str(tmp_path / "spool"), "--record", str(tmp_path / "rec")]) == 2
+    assert "--max-queue must be at least 1" in capsys.readouterr().err
+    assert not (tmp_path / "rec").exists()  # no recorder was created
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
+    assert threading.active_count() == threads
 
 
 # -- across processes on udp_multicast (loopback only) ------------------------------------
