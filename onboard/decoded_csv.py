@@ -1,6 +1,6 @@
 """A decoded-signal CSV read as the rides it holds, each resampled in bounded parts.
 
-:func:`read_decoded_rides` reads a decoded-signal CSV (DESIGN.md: header
+:func:`read_decoded_rides` reads a decoded-signal CSV (docs/architecture.md §4.2: header
 ``t_s,speed_mps,susp_front_m,susp_rear_m,lean_rad`` plus optional columns)
 and returns a :class:`DecodedCsv`: the time unit it found, the rides, the
 rides it could not use and why. Each :class:`DecodedRide` resamples its rows

@@ -240,8 +240,10 @@ class HistogramTable:
                    above)
 
     def to_json(self) -> dict[str, Any]:
-        """The DESIGN.md histogram object: ``rows``, ``speed_bins_mps``, ``counts``,
-        plus ``distance_m``, ``above_top_speed_s`` (and ``invalid_cell_s`` for lateral)."""
+        """The histogram object of docs/architecture.md §4.8.
+
+        ``rows``, ``speed_bins_mps``, ``counts``, plus ``distance_m``,
+        ``above_top_speed_s`` (and ``invalid_cell_s`` for lateral)."""
         out: dict[str, Any] = {
             "rows": list(self.rows),
             "speed_bins_mps": [int(v) for v in SPEED_BINS_MPS],
@@ -477,7 +479,7 @@ class _Accumulator:
         )
 
     def to_json(self) -> dict[str, Any]:
-        """The DESIGN.md histogram object (see :meth:`HistogramTable.to_json`)."""
+        """The histogram object of docs/architecture.md §4.8 (:meth:`HistogramTable.to_json`)."""
         return self.table().to_json()
 
     def _load(self, t: HistogramTable) -> None:

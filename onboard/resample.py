@@ -77,7 +77,7 @@ __all__ = [
 #: Quantities the classifiers need, SI units (suspension: compression, positive
 #: = wheel towards the body; lean: positive = leaning right).
 CANONICAL: tuple[str, ...] = ("speed_mps", "susp_front_m", "susp_rear_m", "lean_rad")
-#: Quantities a decoded-signal CSV or signal map may add (DESIGN.md).
+#: Quantities a decoded-signal CSV or signal map may add (docs/architecture.md §4.2).
 OPTIONAL: tuple[str, ...] = (
     "lat_deg",
     "lon_deg",
@@ -110,7 +110,7 @@ REJECTION_REASONS: tuple[str, ...] = (
     "negative",
     "out_of_range",
 )
-#: Below this speed the motorcycle stands still (DESIGN.md speed bins), m/s.
+#: Below this speed the motorcycle stands still (docs/architecture.md §3.4, speed bins), m/s.
 STANDSTILL_MPS = 2.5
 #: Default longest interval between two samples that is still interpolated, s.
 DEFAULT_MAX_GAP_S = 0.1

@@ -121,7 +121,7 @@ class RoughnessConfig:
     window_s:
         Analysis window in s, centred on each second (1 .. :data:`MAX_WINDOW_S`).
     min_speed_mps:
-        Below this mean speed a second is standstill (DESIGN.md: 2.5 m/s).
+        Below this mean speed a second is standstill (docs/architecture.md §3.4: 2.5 m/s).
     max_speed_span:
         Largest ``(v_max - v_min) / v_mean`` within a window.
     min_lines_per_band:

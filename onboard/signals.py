@@ -4,7 +4,7 @@ The public face of signal input: the canonical quantities, the
 :class:`UniformSignals` data model, the streaming :class:`Resampler` and
 :func:`concat` (all defined in :mod:`onboard.resample` and re-exported here),
 whole-file unit checks, and the decoded-signal CSV reader and writer
-(DESIGN.md "Decoded-signal CSV").
+(docs/architecture.md §4.2 "Decoded-signal CSV").
 
 Unit checks (:func:`check_units`) look at the raw values of a whole file,
 before any sample is rejected, because a signal in the wrong unit is mostly

@@ -6,7 +6,7 @@ a CAN log (100 or 200 Hz, 0.1 mm quantisation, sensor noise), with the true
 class of every second.
 
 - Roads are synthesised by sine superposition with the one-sided amplitude
-  ``A_i = sqrt(2 G_d(n_i) dn)`` (DESIGN.md; ``amplitude="thesis"`` gives the
+  ``A_i = sqrt(2 G_d(n_i) dn)`` (docs/architecture.md §3.3; ``amplitude="thesis"`` gives the
   thesis' Eq. 4.5 without the 2, half the PSD). The sines sit on the lines
   ``n_i = i / L`` of the road length ``L``, so the sum is an inverse real FFT
   and a kilometre costs milliseconds. The default band 0.005-10 cycles/m

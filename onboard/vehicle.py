@@ -14,7 +14,7 @@ body), so ``susp_front_m = -s_ft * front_travel_ratio`` in that contract;
 :mod:`onboard.transfer` works with compression throughout.
 
 The vehicle file is TOML with a ``[vehicle]`` table; keys are those of
-DESIGN.md, SI units in the names, stiffness and damping reduced to wheel
+docs/architecture.md §4.5, SI units in the names, stiffness and damping reduced to wheel
 travel (Table B.1). A default vehicle ships as ``onboard/data/default_vehicle.toml``.
 Optional ``[damper.front]`` / ``[damper.rear]`` tables give each damper's
 force over velocity (:mod:`onboard.dampers`); the classifier then uses them
@@ -241,7 +241,10 @@ def vehicle_from_dict(table: dict[str, object], source: str = "vehicle",
 
 
 def load_vehicle(path: str | Path) -> Vehicle:
-    """Read a vehicle TOML file (DESIGN.md "Vehicle file"), with its damper tables if any."""
+    """Read a vehicle TOML file, with its damper tables if any.
+
+    The file is described in docs/architecture.md §4.5 "Vehicle file".
+    """
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))

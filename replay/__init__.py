@@ -19,7 +19,7 @@ imports only those above it in this list:
   the friction circle at both ends of every step, 10 Hz resampling.
 - :mod:`replay.track`: a customer profile laid out as one track.
 - :mod:`replay.opencrg`, :mod:`replay.opendrive`, :mod:`replay.speed_csv`:
-  the exports of DESIGN.md.
+  the exports of docs/architecture.md §4.12.
 - :mod:`replay.plots` (matplotlib, optional), :mod:`replay.progress`.
 - :mod:`replay.run`: ``replay track`` writing all files at once or none.
 - :mod:`replay.synthetic`: synthetic customer profiles for tests and benchmarks.

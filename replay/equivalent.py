@@ -136,7 +136,7 @@ class DamageTable:
 
 
 def read_damage_table(path: str | Path) -> DamageTable:
-    """Read ``track,segment,length_m,<load>...`` (DESIGN.md ``replay equivalent``).
+    """Read ``track,segment,length_m,<load>...`` (docs/architecture.md §5.1 ``replay equivalent``).
 
     ``track`` and ``segment`` are names (any text); every other cell must be
     a non-negative number. Errors name the line and column.
@@ -427,7 +427,7 @@ def segment_follows(keys: Sequence[Mapping[str, object]]) -> np.ndarray:
 
 def selection_table(selection: EquivalentSelection, keys: Sequence[Mapping[str, object]],
                     lengths_m: np.ndarray) -> dict[str, Any]:
-    """The ``replay equivalent --json`` document (DESIGN.md shape, extended)."""
+    """The ``replay equivalent --json`` document (docs/architecture.md §5.1 shape, extended)."""
     total = float(np.sum(lengths_m))
     chosen = float(np.sum(np.asarray(lengths_m)[list(selection.selected)]))
     return {

@@ -1,6 +1,6 @@
 """HTTP client for the fleet service: a customer's profile and the design-relevant customer.
 
-Talks to the fleet API of DESIGN.md over HTTP only (never its database):
+Talks to the fleet API of docs/architecture.md §5.2 over HTTP only (never its database):
 
 - ``GET /v1/customers/{vehicle_id}/profile`` returns a
   ``motoprofile.customer-profile/1`` document (read with

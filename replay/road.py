@@ -10,7 +10,7 @@ Sine superposition (thesis Eq. 4.4-4.8)
 lines over 0.011-2.83 cycles/m, as in the thesis) and phases uniform in
 ``[0, 2 pi)`` drawn from a seeded generator. The amplitude is
 ``A_i = sqrt(2 G_d(n_i) dn)`` (:data:`ONE_SIDED`), which makes ``G_d`` the
-road's one-sided PSD (DESIGN.md). The thesis' Eq. 4.5 omits the 2
+road's one-sided PSD (docs/architecture.md §3.3). The thesis' Eq. 4.5 omits the 2
 (``amplitude="thesis"``): such a road has half the PSD and lies on the lower
 boundary of its class.
 

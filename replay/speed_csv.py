@@ -1,4 +1,4 @@
-"""The speed-profile CSV of DESIGN.md.
+"""The speed-profile CSV of docs/architecture.md §4.12.
 
 Header ``t_s,s_m,speed_mps,accel_lon_mps2,accel_lat_mps2,curvature_1pm,class``;
 one row per sample of a :class:`replay.speed.TimeSeries` (10 Hz by default):

@@ -86,3 +86,32 @@ def test_names_beside_a_dotted_name_exist() -> None:
                 if not hasattr(owner, token):
                     missing.append(f"{owner.__name__}.{token}")
     assert missing == []
+
+
+_CITATION = re.compile(r"docs/architecture\.md §(\d+(?:\.\d+)?)")
+_ROOT = DOC.parent.parent
+_PACKAGES = ("onboard", "fleet", "replay", "motoprofile", "tests", "bench", "tools")
+
+
+def _code_files() -> list[Path]:
+    return [f for pkg in _PACKAGES for f in sorted((_ROOT / pkg).rglob("*.py"))
+            if "node_modules" not in f.parts]
+
+
+def test_every_citation_in_the_code_names_a_section_of_the_document() -> None:
+    numbers = set(re.findall(r"^#{2,3} (\d+(?:\.\d+)?)\.? ", TEXT, flags=re.M))
+    cited = {}
+    for f in _code_files():
+        for n in _CITATION.findall(f.read_text(encoding="utf-8")):
+            cited.setdefault(n.rstrip("."), []).append(str(f.relative_to(_ROOT)))
+    assert len(cited) >= 10  # the docstrings and tests do cite it
+    assert {n: files for n, files in cited.items() if n not in numbers} == {}
+
+
+def test_no_code_cites_a_document_the_repository_does_not_have() -> None:
+    # The founders' brief (DESIGN.md) lives outside the repository: a clone
+    # must explain itself, so code cites docs/architecture.md instead.
+    stale = [str(f.relative_to(_ROOT)) for f in _code_files()
+             if re.search(r"\bDESIGN\.md\b", f.read_text(encoding="utf-8"))
+             and f.name != "test_architecture_doc.py"]
+    assert stale == []

@@ -39,7 +39,7 @@ score by the customer's distance in units of 1,000 km. `limit` shortens the
 `kind` (vertical, lateral or longitudinal) adds every load with a stored
 matrix of that kind, e.g. `?kind=lateral` ranks by fy_front_n, fy_rear_n and
 the vertical loads in the curve. The top-level fields are those of the first
-load (DESIGN.md shape); `rankings` has one entry per requested load, in the
+load (docs/architecture.md §5.2 shape); `rankings` has one entry per requested load, in the
 order asked. A longitudinal ranking also counts, as uncovered seconds, the
 riding of logs written before motoprofile measured longitudinal
 acceleration.

@@ -308,7 +308,10 @@ class RankingOnePublic(_RankingFields):
 
 
 class RankingPublic(_RankingFields):
-    """The first requested load at the top level (DESIGN.md shape), every load in ``rankings``."""
+    """The first requested load at the top level, every load in ``rankings``.
+
+    The shape of docs/architecture.md §5.2.
+    """
 
     rankings: list[RankingOnePublic]
 

@@ -1,7 +1,7 @@
 """DBC files and signal maps: which CAN signal carries which canonical quantity.
 
 :func:`load_dbc` reads a DBC with cantools. :func:`load_signal_map` reads a
-signal map (TOML, DESIGN.md "Signal map")::
+signal map (TOML, docs/architecture.md §4.4 "Signal map")::
 
     schema = "motoprofile.signal-map/1"     # optional; other versions are refused
     [signals.speed_mps]

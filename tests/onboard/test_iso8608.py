@@ -109,7 +109,7 @@ def test_table_3_1_misprinted_entries_are_float32_rounding() -> None:
 
 
 def test_band_centres_are_exact_powers_of_two() -> None:
-    # DESIGN.md / thesis Table 3.1: centres 2^k cycles/m, k = -7..2.
+    # docs/architecture.md §3.2 / thesis Table 3.1: centres 2^k cycles/m, k = -7..2.
     assert np.array_equal(BAND_CENTRES_CPM, 2.0 ** np.arange(-7, 3))
     assert BAND_CENTRES_CPM[0] == 1.0 / 128.0
     np.testing.assert_array_equal(BAND_EDGES_CPM[:, 0], BAND_CENTRES_CPM / np.sqrt(2.0))

@@ -42,7 +42,7 @@ def _road(
 ) -> np.ndarray:
     """ISO 8608 road by sine superposition z(s) = sum A_i cos(2 pi n_i s + phi_i).
 
-    ``A_i = sqrt(2 G_d(n_i) dn)`` makes ``G_d`` the one-sided PSD (DESIGN.md);
+    ``A_i = sqrt(2 G_d(n_i) dn)`` makes ``G_d`` the one-sided PSD (docs/architecture.md §3.3);
     ``one_sided_factor=1`` gives the thesis' Eq. 4.5, which omits the 2. The
     sum over the lines ``n_i = i / length`` is evaluated with an inverse FFT
     (``test_road_helper_is_sine_superposition`` checks that it is the sum).
@@ -77,7 +77,7 @@ def test_synthetic_road_of_every_class(cls: int) -> None:
 
 def test_thesis_amplitude_gives_half_the_psd() -> None:
     # Thesis Eq. 4.5 uses A_i = sqrt(G_d dn): the road's one-sided PSD is then
-    # G_d / 2, i.e. on the lower boundary of its class (DESIGN.md).
+    # G_d / 2, i.e. on the lower boundary of its class (docs/architecture.md §3.3).
     correct = classify_profile(_road(2, seed=7), 0.01)
     thesis = classify_profile(_road(2, seed=7, one_sided_factor=1.0), 0.01)
     assert thesis.gd_n0_m3 == pytest.approx(0.5 * gd_n0_m3("C"), rel=0.10)

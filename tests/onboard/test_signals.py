@@ -525,5 +525,5 @@ def test_kmh_detected_with_gps():
 
 
 def test_optional_names_match_design():
-    # DESIGN.md "Decoded-signal CSV"
+    # docs/architecture.md §4.2 "Decoded-signal CSV"
     assert OPTIONAL == ("lat_deg", "lon_deg", "fx_front_n", "fz_front_n", "fx_rear_n", "fz_rear_n")

@@ -4,7 +4,7 @@ Reference throughout: the equations of motion of thesis Appendix B (Eq. B.1
 with M, D, K of Eq. B.2-B.4 and the tyre forces of Eq. B.5, the rear one
 delayed by tau = p / v), solved directly in the frequency domain,
 ``(-w^2 M + j w D + K) X = F``, and the output read as compression (positive
-= wheel towards the body, DESIGN.md), the negative of Eq. B.7/B.8:
+= wheel towards the body, docs/architecture.md §4.2), the negative of Eq. B.7/B.8:
 front ``z_ft - z_s - a theta``, rear ``z_rr - z_s + b theta``, times the
 sensor travel ratio.
 """
@@ -287,7 +287,7 @@ def test_static_limit_compression_vanishes(speed_mps: float) -> None:
 
 def test_compression_sign_between_body_and_wheel_hop() -> None:
     # At 5 Hz the body hardly moves and the wheel follows the road: a road
-    # rising under a wheel compresses that suspension (DESIGN.md sign).
+    # rising under a wheel compresses that suspension (docs/architecture.md §4.2 sign).
     g = delay_free_response(default_vehicle(), np.array([5.0])).g[:, :, 0]
     assert g[0, 0].real > 0.5
     assert g[1, 1].real > 0.5

@@ -1,7 +1,7 @@
 """Tests of :mod:`onboard.vehicle`: the Table B.1 parameter set, its TOML file, Eq. B.2-B.4.
 
 References: thesis Appendix B (Eq. B.2 mass, B.3 damping, B.4 stiffness
-matrix, Table B.1 parameters); DESIGN.md "Vehicle file" (keys, units).
+matrix, Table B.1 parameters); docs/architecture.md §4.5 "Vehicle file" (keys, units).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ NUMERIC_FIELDS = [f.name for f in dataclasses.fields(Vehicle)
                   if f.name != "name" and f.name not in DAMPER_FIELDS]
 REQUIRED_FIELDS = [f.name for f in dataclasses.fields(Vehicle)
                    if f.default is dataclasses.MISSING]
-# DESIGN.md "Vehicle file": the required keys of the [vehicle] table.
+# docs/architecture.md §4.5 "Vehicle file": the required keys of the [vehicle] table.
 DESIGN_REQUIRED_KEYS = [
     "name", "sprung_mass_kg", "pitch_inertia_kgm2", "front_unsprung_mass_kg",
     "rear_unsprung_mass_kg", "cog_to_front_m", "cog_to_rear_m", "front_stiffness_npm",
@@ -153,7 +153,7 @@ def test_bad_value_names_the_key(tmp_path: Path, key: str, value: object) -> Non
 
 
 def test_name_must_be_a_string(tmp_path: Path) -> None:
-    # DESIGN.md: `name` is a string; a number slips through unvalidated today.
+    # docs/architecture.md §4.5: `name` is a string; a number slips through unvalidated today.
     table = _table(default_vehicle())
     table["name"] = 5
     with pytest.raises(ConfigError, match="name"):

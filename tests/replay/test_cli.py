@@ -1,7 +1,7 @@
 """End-to-end tests of ``motoprofile replay track`` and of the fleet client.
 
 The fleet service here is a small FastAPI app in this file that serves a
-customer profile and a ranking the way DESIGN.md's API does (the real fleet
+customer profile and a ranking the way the API of docs/architecture.md §5.2 does (the real fleet
 service is tested against this client separately).
 """
 

@@ -209,7 +209,7 @@ def test_speed_csv_columns(tmp_path: Path) -> None:
     path = write_speed_csv(tmp_path / "speed.csv", ts)
     with path.open() as f:
         rows = list(csv.reader(f))
-    assert ",".join(rows[0]) == SPEED_CSV_HEADER  # DESIGN.md
+    assert ",".join(rows[0]) == SPEED_CSV_HEADER  # docs/architecture.md §4.12
     body = np.array([[float(x) for x in r[:6]] for r in rows[1:]])
     assert body.shape[0] == ts.t_s.size
     np.testing.assert_allclose(body[:, 0], ts.t_s, atol=5e-5)

@@ -30,7 +30,7 @@ def test_thesis_lines_and_one_sided_amplitude() -> None:
     assert sp.n_cpm.size == 1000
     assert sp.n_cpm[0] == pytest.approx(0.011) and sp.n_cpm[-1] == pytest.approx(2.83)
     dn = (2.83 - 0.011) / 999
-    # DESIGN.md: A_i = sqrt(2 G_d(n_i) dn); the thesis' Eq. 4.5 has no 2.
+    # docs/architecture.md §3.3: A_i = sqrt(2 G_d(n_i) dn); the thesis' Eq. 4.5 has no 2.
     np.testing.assert_allclose(sp.amplitude_m**2, 2 * gd_m3(sp.n_cpm, 256e-6) * dn, rtol=1e-12)
     thesis = iso_sines(gd_n0_m3("C"), seed=1, amplitude="thesis")
     np.testing.assert_allclose(thesis.amplitude_m**2 * 2, sp.amplitude_m**2, rtol=1e-12)
@@ -89,7 +89,7 @@ def test_thesis_amplitude_gives_half_the_psd() -> None:
     cfg = RoadSettings(amplitude="thesis")
     gen = RoadGenerator(ClassLayout.uniform("C", 40_000.0), cfg, seed=3)
     dev = _octave_check(gen.elevation_m(), cfg.ds_m, gd_n0_m3("C"), (0.011, 2.83))
-    # log10(1/2) = -0.301: the lower boundary of the class (DESIGN.md).
+    # log10(1/2) = -0.301: the lower boundary of the class (docs/architecture.md §3.3).
     np.testing.assert_allclose(dev, np.log10(0.5), atol=0.1)
 
 

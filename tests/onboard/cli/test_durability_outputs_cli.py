@@ -1,6 +1,7 @@
 """``onboard damage --sn-curve``, ``onboard rainflow --matrix``, ``onboard crossings``.
 
-The contracts of DESIGN.md "Exact shapes" and bad input: one line, exit 2.
+The contracts of docs/architecture.md §5 "Exact shapes that scripts rely on", and bad
+input: one line, exit 2.
 """
 
 from __future__ import annotations

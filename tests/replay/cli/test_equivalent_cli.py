@@ -23,7 +23,8 @@ def test_json_shape(tmp_path: Path, capsys) -> None:
     assert main(["replay", "equivalent", "--damage", str(_table(tmp_path)), "--p", "0.8",
                  "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    # DESIGN.md: {"selected": [{"track", "segment"}], "segments", "length_m", "d_comp", "optimal"}
+    # docs/architecture.md §5.1:
+    # {"selected": [{"track", "segment"}], "segments", "length_m", "d_comp", "optimal"}
     assert doc["selected"] == [{"track": "A", "segment": "0"}, {"track": "A", "segment": "2"},
                                {"track": "B", "segment": "0"}]
     assert (doc["segments"], doc["length_m"], doc["d_comp"], doc["optimal"]) == (3, 45.0, 15.5,
