@@ -12,9 +12,7 @@ from sqlalchemy.exc import DBAPIError
 from fleet.api.deps import DatabaseDep, MetricsDep, SettingsDep, state_of
 from fleet.api.schemas import ErrorPublic, HealthPublic
 from fleet.db.migrate import current_revision, head_revision
-from fleet.repositories import customers as customer_repo
-from fleet.repositories import logs as log_repo
-from fleet.services.health import WriteProbe
+from fleet.services.health import WriteProbe, stored_counts
 from fleet.services.ranking import ScoreCache
 
 __all__ = ["router"]
@@ -57,9 +55,9 @@ def health(db: DatabaseDep, settings: SettingsDep) -> JSONResponse:
             responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}}},
                        503: {"model": ErrorPublic}})
 def metrics(db: DatabaseDep, m: MetricsDep, request: Request) -> PlainTextResponse:
-    with db.session() as s:
-        gauges = {"motoprofile_customers": float(customer_repo.count(s)),
-                  "motoprofile_logs_stored": float(log_repo.count(s))}
+    counts = stored_counts(db)
+    gauges = {"motoprofile_customers": float(counts["customers"]),
+              "motoprofile_logs_stored": float(counts["logs"])}
     # this worker's ranking cache: customers scored, and how long its warm-up took
     cache = ScoreCache.of(db)
     gauges["motoprofile_ranking_cache_customers"] = float(len(cache.vehicle_id))

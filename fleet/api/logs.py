@@ -33,11 +33,18 @@ router = APIRouter(prefix="/v1", tags=["logs"])
 
 
 def example_log() -> dict[str, Any]:
-    """A small valid classified log for the OpenAPI document."""
-    from fleet.testing import make_log
-    from onboard.classified_log import to_json_dict
+    """A small valid classified log for the OpenAPI document.
 
-    return to_json_dict(make_log("bike-0042", 0, n_seconds=3, curve_every_s=1000))
+    Shipped as ``fleet/data/example-log.json`` (production code runs no test
+    helper; ``tests/fleet/test_docs.py`` checks that the file is a log the
+    service accepts and still what ``fleet.testing.make_log`` builds).
+    """
+    import json
+    from importlib.resources import files
+
+    doc: dict[str, Any] = json.loads(
+        files("fleet").joinpath("data/example-log.json").read_text(encoding="utf-8"))
+    return doc
 
 
 def add_example(openapi: dict[str, Any]) -> dict[str, Any]:

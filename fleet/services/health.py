@@ -37,8 +37,9 @@ from sqlalchemy.exc import DBAPIError
 
 from fleet.db.engine import Database
 from fleet.repositories import customers as customer_repo
+from fleet.repositories import logs as log_repo
 
-__all__ = ["WriteCheck", "WriteProbe", "check_writable", "room_bytes"]
+__all__ = ["WriteCheck", "WriteProbe", "check_writable", "room_bytes", "stored_counts"]
 
 
 @dataclass(frozen=True)
@@ -128,3 +129,8 @@ class WriteProbe:
                 self.runs += 1
             return self.last
 
+
+def stored_counts(db: Database) -> dict[str, int]:
+    """Customers and logs stored, for ``/v1/metrics`` (one read session)."""
+    with db.session() as s:
+        return {"customers": customer_repo.count(s), "logs": log_repo.count(s)}

@@ -86,3 +86,21 @@ def test_openapi_examples_are_accepted(client, tokens) -> None:
     matrix = put["requestBody"]["content"]["application/json"]["schema"]["examples"][0]
     r = client.put("/v1/damage-matrices/fz_front_n", json=matrix, headers=tokens.admin)
     assert r.status_code == 201, r.text
+
+
+def test_the_shipped_openapi_example_has_the_shape_make_log_builds() -> None:
+    # Issue 19 item 2: production code runs no test helper, so the example is a
+    # file in the package (test_openapi_examples_are_accepted posts it). It must
+    # keep the shape of a log the test helper builds today, so a new field shows
+    # up here (regenerate: fleet.testing.make_log("bike-0042", 0, n_seconds=3,
+    # curve_every_s=1000) through onboard.classified_log.to_json_dict).
+    from fleet.api.logs import example_log
+    from fleet.testing import make_log
+    from onboard.classified_log import to_json_dict
+
+    shipped = example_log()
+    fresh = to_json_dict(make_log("bike-0042", 0, n_seconds=3, curve_every_s=1000))
+    assert set(shipped) == set(fresh)
+    assert set(shipped["histograms"]) == set(fresh["histograms"])
+    assert set(shipped["seconds"][0]) == set(fresh["seconds"][0])
+    assert shipped["schema"] == fresh["schema"] and shipped["vehicle_id"] == "bike-0042"
