@@ -35,6 +35,7 @@ from onboard.classified_log import (
     make_log_id,
     vehicle_fingerprint,
 )
+from onboard.constants import G_MPS2
 from onboard.curves import Curve
 from onboard.histograms import ROAD_CLASSES
 
@@ -79,7 +80,7 @@ def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int 
             length_m=float(speed[start:start + length_s].sum()),
             mean_curvature_1pm=c_1pm, max_curvature_1pm=c_1pm * 1.2,
             direction="left" if rng.random() < 0.5 else "right",
-            mean_speed_mps=v, max_lean_rad=float(math.atan(v * v * c_1pm * 1.2 / 9.80665))))
+            mean_speed_mps=v, max_lean_rad=float(math.atan(v * v * c_1pm * 1.2 / G_MPS2))))
     accel = np.round(np.diff(speed, append=speed[-1:]), 3)
     records = []
     for k in range(n_seconds):

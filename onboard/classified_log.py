@@ -105,7 +105,7 @@ from onboard.curves import Curve
 from onboard.errors import InputError, SchemaError
 from onboard.histograms import (
     ROAD_CLASSES,
-    STANDSTILL_BELOW_MPS,
+    STANDSTILL_MPS,
     HistogramTable,
     LateralHistogram,
     LongitudinalHistogram,
@@ -401,7 +401,7 @@ def unmeasured_longitudinal(speed_mps: Iterable[float | None],
     as the customer's unmeasured longitudinal exposure."""
     v = np.array([math.nan if x is None else x for x in speed_mps], dtype=float)
     d = np.asarray(list(distance_m), dtype=float)
-    moving = np.isfinite(v) & (v >= STANDSTILL_BELOW_MPS)
+    moving = np.isfinite(v) & (v >= STANDSTILL_MPS)
     return int(moving.sum()), float(d[moving].sum()) if d.size else 0.0
 
 

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from onboard.constants import G_MPS2
 from onboard.errors import ConfigError, InputError, SignalError
 
 __all__ = [
@@ -59,7 +60,6 @@ __all__ = [
     "roll_angle_rad",
 ]
 
-G_MPS2 = 9.80665
 """Standard gravity in m/s^2, used for curvature from banking."""
 
 _NEWTON_STEPS = 6  # fixed, so every sample gets the same arithmetic in any chunking

@@ -55,7 +55,9 @@ from typing import Any, ClassVar, Self
 
 import numpy as np
 
+from onboard.constants import STANDSTILL_MPS
 from onboard.errors import InputError, SchemaError
+from onboard.iso8608 import CLASSES
 
 __all__ = [
     "HISTOGRAM_KINDS",
@@ -64,7 +66,7 @@ __all__ = [
     "LONGITUDINAL_ROWS_MPS2",
     "ROAD_CLASSES",
     "SPEED_BINS_MPS",
-    "STANDSTILL_BELOW_MPS",
+    "STANDSTILL_MPS",
     "TOP_SPEED_EDGE_MPS",
     "HistogramTable",
     "LateralHistogram",
@@ -80,12 +82,11 @@ __all__ = [
 
 SPEED_BINS_MPS: tuple[float, ...] = tuple(5.0 * j for j in range(1, 13))
 """Speed-bin centres in m/s (thesis Section 4.2.2)."""
-STANDSTILL_BELOW_MPS = 2.5
-"""Mean speeds below this (m/s) are standstill and not counted."""
 TOP_SPEED_EDGE_MPS = 62.5
 """Upper edge of the last speed bin in m/s; faster seconds still count there."""
-ROAD_CLASSES: tuple[str, ...] = ("A", "B", "C", "D", "E", "F", "G", "H")
-"""Rows of the vertical histogram: ISO 8608 classes, index 0 = A."""
+ROAD_CLASSES: tuple[str, ...] = CLASSES
+"""Rows of the vertical histogram: the ISO 8608 classes (:data:`onboard.iso8608.CLASSES`),
+index 0 = A."""
 LATERAL_AXIS_G_MPS2 = 9.81
 """g used for the lateral axis, as in thesis Table 5.2."""
 LATERAL_ROWS_1PM: tuple[float, ...] = tuple(LATERAL_AXIS_G_MPS2 / v**2 for v in SPEED_BINS_MPS)
@@ -111,8 +112,8 @@ def speed_bin_index(speed_mps: np.ndarray | float) -> np.ndarray:
     below 2.5 m/s, NaN and inf give -1; speeds above 62.5 m/s give 11.
     """
     v = np.asarray(speed_mps, dtype=float)
-    ok = np.isfinite(v) & (v >= STANDSTILL_BELOW_MPS)
-    j = np.floor((np.where(ok, v, STANDSTILL_BELOW_MPS) - STANDSTILL_BELOW_MPS) / 5.0)
+    ok = np.isfinite(v) & (v >= STANDSTILL_MPS)
+    j = np.floor((np.where(ok, v, STANDSTILL_MPS) - STANDSTILL_MPS) / 5.0)
     j = np.clip(j, 0, _N_SPEED - 1)
     return np.where(ok, j, -1).astype(np.int64)
 

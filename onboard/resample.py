@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from onboard.constants import STANDSTILL_MPS
 from onboard.errors import ConfigError, InputError
 from onboard.limits import MAX_FS_HZ, MAX_TIME_S
 
@@ -110,8 +111,6 @@ REJECTION_REASONS: tuple[str, ...] = (
     "negative",
     "out_of_range",
 )
-#: Below this speed the motorcycle stands still (docs/architecture.md §3.4, speed bins), m/s.
-STANDSTILL_MPS = 2.5
 #: Default longest interval between two samples that is still interpolated, s.
 DEFAULT_MAX_GAP_S = 0.1
 

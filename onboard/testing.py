@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import lfilter
 
+from onboard.constants import G_MPS2
 from onboard.errors import ConfigError
 from onboard.iso8608 import CLASSES, class_index, gd_m3, gd_n0_m3
 from onboard.signals import UniformSignals
@@ -57,7 +58,6 @@ __all__ = [
     "travel_response_time",
 ]
 
-G_MPS2 = 9.80665
 
 
 @dataclass(frozen=True)

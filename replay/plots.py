@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from onboard.constants import G_MPS2
 from onboard.iso8608 import BAND_CENTRES_CPM, CLASSES, gd_m3, gd_n0_m3
 from onboard.plots import PlotUnavailable
 from replay.speed import SpeedProfile, TimeSeries
@@ -138,7 +139,7 @@ def plot_speed(path: str | Path, profile: SpeedProfile, series: TimeSeries, *,
         ax.legend(ncol=4, fontsize=8, loc="lower right")
     axg = fig.add_subplot(grid[:, 2])
     lat, lon = _thin(series.accel_lat_mps2, series.accel_lon_mps2)
-    g = 9.80665
+    g = G_MPS2
     axg.plot(lat / g, lon / g, ".", ms=1.5, color="#2c7bb6", alpha=0.5)
     phi = np.linspace(0, 2 * np.pi, 200)
     r = profile.rider.friction_mps2 / g

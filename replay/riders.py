@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from onboard.constants import G_MPS2
 from onboard.iso8608 import CLASSES
 from replay.errors import RiderError
 
@@ -57,7 +58,6 @@ __all__ = [
     "rider_to_json",
 ]
 
-G_MPS2 = 9.80665
 #: Friction coefficient of the gg circle, thesis Eq. 4.13.
 MU = 1.0
 #: Highest speed a rider file may give, m/s (360 km/h).

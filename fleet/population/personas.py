@@ -55,7 +55,7 @@ from pathlib import Path
 from typing import Any
 
 from fleet.errors import FleetConfigError
-from onboard.histograms import ROAD_CLASSES, STANDSTILL_BELOW_MPS
+from onboard.histograms import ROAD_CLASSES, STANDSTILL_MPS
 
 __all__ = [
     "DEFAULT_PERSONAS",
@@ -217,7 +217,7 @@ def _persona(source: str, name: str, value: Any) -> Persona:
         ct = s.table(k)
         ct.only("mean_mps", "sd_mps")
         i = ROAD_CLASSES.index(k)
-        mean[i] = ct.number("mean_mps", low=STANDSTILL_BELOW_MPS, high=100.0,
+        mean[i] = ct.number("mean_mps", low=STANDSTILL_MPS, high=100.0,
                             what="mean speed in m/s; slower is standstill")
         sd[i] = ct.number("sd_mps", low=0.0, high=100.0, what="speed sd in m/s")
     missing = [ROAD_CLASSES[i] for i in range(_N) if class_share[i] > 0 and math.isnan(mean[i])]
@@ -233,7 +233,7 @@ def _persona(source: str, name: str, value: Any) -> Persona:
                              what="g_th in g, thesis Table 4.5")
         cap_t = r.optional_table("max_speed_mps")
         if cap_t is not None:
-            caps = _per_class(cap_t, "v(r) in m/s, thesis Table 4.5", low=STANDSTILL_BELOW_MPS)
+            caps = _per_class(cap_t, "v(r) in m/s, thesis Table 4.5", low=STANDSTILL_MPS)
 
     cv = t.optional_table("curves")
     curve_share, curve_conc, med_c, sig_c = 0.0, None, 0.01, 0.0

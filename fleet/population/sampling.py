@@ -45,7 +45,7 @@ from onboard.histograms import (
     LATERAL_ROWS_1PM,
     ROAD_CLASSES,
     SPEED_BINS_MPS,
-    STANDSTILL_BELOW_MPS,
+    STANDSTILL_MPS,
     lateral_row_index,
     speed_bin_index,
 )
@@ -63,7 +63,7 @@ __all__ = [
 _V = np.asarray(SPEED_BINS_MPS)
 _NJ = _V.size
 _NI = len(ROAD_CLASSES)
-SPEED_EDGES_MPS = np.concatenate([[STANDSTILL_BELOW_MPS], _V + 2.5])
+SPEED_EDGES_MPS = np.concatenate([[STANDSTILL_MPS], _V + 2.5])
 """The 13 speed-bin edges in m/s: 2.5, 7.5, ..., 62.5."""
 _ROWS = np.asarray(LATERAL_ROWS_1PM)
 _LN_BOUNDS_ASC = np.log(np.sqrt(_ROWS[:-1] * _ROWS[1:]))[::-1]

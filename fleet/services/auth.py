@@ -29,6 +29,7 @@ from fleet.db.engine import Database, retry_on_reconnect
 from fleet.db.models import TokenRow
 from fleet.errors import Forbidden, InvalidDocument, NotAuthenticated, NotFound, RateLimited
 from fleet.repositories import tokens as repo
+from fleet.services.times import as_utc
 
 __all__ = [
     "SCOPES",
@@ -103,12 +104,8 @@ def hash_token(token: str) -> str:
 
 def _info(row: TokenRow) -> TokenInfo:
     return TokenInfo(row.id, row.scope, row.vehicle_id, row.label,
-                     _utc(row.created_at), _utc(row.revoked_at) if row.revoked_at else None)
+                     as_utc(row.created_at), as_utc(row.revoked_at) if row.revoked_at else None)
 
-
-def _utc(t: datetime) -> datetime:
-    # SQLite hands back naive datetimes; they were stored in UTC
-    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)
 
 
 def create_token(db: Database, scope: str, vehicle_id: str | None = None,

@@ -13,7 +13,7 @@ Imports the standard library, :mod:`fleet` modules below services and
 from __future__ import annotations
 
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import datetime
 from typing import Any
 
 from fleet import cells
@@ -23,6 +23,7 @@ from fleet.errors import NotFound, StoredDataInvalid
 from fleet.repositories import customers as repo
 from fleet.repositories import logs as log_repo
 from fleet.services.ingest import decode_document
+from fleet.services.times import as_utc
 from onboard.classified_log import LogHistograms, from_json_dict
 from onboard.customer_profile import profile_from_logs, to_json_dict
 from onboard.errors import SchemaError
@@ -61,15 +62,11 @@ class StoredLog:
     received_at: datetime
 
 
-def _utc(t: datetime | None) -> datetime | None:
-    if t is None:
-        return None
-    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)
-
 
 def _summary(row: CustomerRow) -> CustomerSummary:
     return CustomerSummary(row.vehicle_id, row.logs, row.records, row.duration_s,
-                           row.distance_m, _utc(row.first_start_time), _utc(row.last_start_time))
+                           row.distance_m, as_utc(row.first_start_time),
+                           as_utc(row.last_start_time))
 
 
 def histograms_of(row: CustomerRow) -> LogHistograms:
@@ -141,5 +138,5 @@ def customer_logs(db: Database, vehicle_id: str) -> list[StoredLog]:
     with db.session() as s:
         row = _row(s, vehicle_id)
         listed = log_repo.listing_of_customer(s, row.id)
-    return [StoredLog(r.log_id, _utc(r.start_time) or r.start_time, r.duration_s, r.distance_m,
-                      r.records, _utc(r.received_at) or r.received_at) for r in listed]
+    return [StoredLog(r.log_id, as_utc(r.start_time) or r.start_time, r.duration_s, r.distance_m,
+                      r.records, as_utc(r.received_at) or r.received_at) for r in listed]

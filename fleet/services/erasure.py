@@ -52,6 +52,7 @@ from fleet.errors import NotFound
 from fleet.repositories import customers as customer_repo
 from fleet.repositories import logs as log_repo
 from fleet.services.ingest import above_top_speed_s, decode_document, log_cells
+from fleet.services.times import as_utc
 from onboard.classified_log import vehicle_id_problem
 
 __all__ = ["ERASED_PREFIX", "Erased", "aggregate_of", "delete_customer", "delete_log"]
@@ -71,9 +72,6 @@ class Erased:
     logs_left: int
 
 
-def _utc(t: datetime) -> datetime:
-    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)
-
 
 def aggregate_of(logs: Sequence[Any]) -> dict[str, Any]:
     """The aggregate columns of a customer whose logs are ``logs`` (rows of
@@ -86,7 +84,7 @@ def aggregate_of(logs: Sequence[Any]) -> dict[str, Any]:
         doc = decode_document(row.document)
         n_log, d_log = log_cells(doc)
         n, d = n + n_log, d + d_log
-        start = _utc(row.start_time)
+        start = as_utc(row.start_time)
         first, last = agg["first_start_time"], agg["last_start_time"]
         agg.update({
             "logs": agg["logs"] + 1,

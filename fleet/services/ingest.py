@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from fleet.services.times import as_utc
+
 try:
     import orjson
 except ImportError:  # pragma: no cover - orjson is a dependency; json is the fallback
@@ -228,8 +230,8 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
                     "records": customer.records + len(doc["seconds"]),
                     "duration_s": customer.duration_s + float(doc["duration_s"]),
                     "distance_m": customer.distance_m + float(doc["distance_m"]),
-                    "first_start_time": start if first is None else min(_utc(first), start),
-                    "last_start_time": start if last is None else max(_utc(last), start),
+                    "first_start_time": start if first is None else min(as_utc(first), start),
+                    "last_start_time": start if last is None else max(as_utc(last), start),
                     "cells": cells.encode(n_sum, d_old + d_new),
                     **{key: getattr(customer, key) + x for key, x in above.items()},
                     "updated_at": now,
@@ -249,6 +251,3 @@ def ingest_log(db: Database, body: bytes, principal: Principal, *,
                 raise
     raise RuntimeError("unreachable: the last retry re-raises")  # pragma: no cover
 
-
-def _utc(t: datetime) -> datetime:
-    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)

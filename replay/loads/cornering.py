@@ -69,11 +69,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from onboard.constants import G_MPS2
 from onboard.curves import roll_angle_rad
 
 __all__ = ["G_MPS2", "HIGHPASS_S", "CorneringState", "cornering_state", "project_road"]
 
-G_MPS2 = 9.80665
 #: Window of the centred moving average whose residue (the roughness) is projected
 #: onto the load plane: 2 s passes everything above 0.5 Hz (the body modes sit at
 #: 1.5-2 Hz, wheel hop above 10 Hz) and keeps a road's level out of the projection.

@@ -51,7 +51,7 @@ import numpy as np
 from onboard.histograms import (
     LONGITUDINAL_ROWS_MPS2,
     SPEED_BINS_MPS,
-    STANDSTILL_BELOW_MPS,
+    STANDSTILL_MPS,
     longitudinal_row_index,
 )
 from onboard.longitudinal import second_accelerations
@@ -123,7 +123,7 @@ def manoeuvre_seconds_by_row(accel_mps2: float, speed_mps: float,
         accel = second_accelerations(v[:-1], per)
         n = accel.size
         mean_v = v[: n * per].reshape(n, per).mean(axis=1)
-        ok = np.isfinite(accel) & (mean_v >= STANDSTILL_BELOW_MPS)
+        ok = np.isfinite(accel) & (mean_v >= STANDSTILL_MPS)
         rows += np.bincount(longitudinal_row_index(accel[ok]), minlength=rows.size)
     return rows / phases
 

@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from onboard.constants import G_MPS2
 from onboard.dampers import DamperCurve
 from onboard.vehicle import Vehicle, default_vehicle, load_vehicle, mass_damping_stiffness
 from replay.errors import LoadModelError
@@ -85,7 +86,6 @@ __all__ = [
     "simulate_loads",
 ]
 
-G_MPS2 = 9.80665
 KERNEL = "c" if _halfcar is not None else "python"
 #: Version of the model's physics, part of every cached result's key:
 #: 1 = point contact averaged over the contact length; 2 = tandem-cam enveloping;

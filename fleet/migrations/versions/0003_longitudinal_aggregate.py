@@ -39,7 +39,7 @@ depends_on = None
 _CELL = np.dtype([("cell", "<u2"), ("n", "<u4"), ("d", "<f8")])
 _FIRST_LONGITUDINAL = 240
 _UNMEASURED = 372
-_MOVING_MPS = 2.5  # onboard.histograms.STANDSTILL_BELOW_MPS
+_MOVING_MPS = 2.5  # onboard.histograms.STANDSTILL_MPS
 
 _CUSTOMERS = sa.table("customers", sa.column("id", sa.Integer()),
                       sa.column("cells", sa.LargeBinary()))
