@@ -69,6 +69,7 @@ __all__ = [
     "DamageTable",
     "EquivalentSelection",
     "EquivalentTrackError",
+    "count_pieces",
     "enumerate_selection",
     "read_damage_table",
     "segment_damage",
@@ -248,8 +249,14 @@ def _solve(c: np.ndarray, a: np.ndarray, lb: np.ndarray, time_limit_s: float,
     return x, res.status == 0, None if bound is None else float(bound)
 
 
-def _piece_starts(x: np.ndarray, follows: np.ndarray) -> int:
-    """Number of pieces of selection ``x``: selected segments whose predecessor is not."""
+def count_pieces(selected: Sequence[int] | np.ndarray, follows: np.ndarray) -> int:
+    """Pieces of a selection: runs of neighbouring segments (``follows``: see
+    :func:`segment_follows`). ``selected``: ascending indices or a boolean mask."""
+    x = np.asarray(selected)
+    if x.dtype != bool:
+        mask = np.zeros(follows.size, dtype=bool)
+        mask[x.astype(np.int64)] = True
+        x = mask
     prev = np.concatenate([[False], x[:-1]]) & follows
     return int(np.count_nonzero(x & ~prev))
 
@@ -329,7 +336,7 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
                            - diags(fol[1:].astype(np.float64), -1, shape=(h, h), format="csc"))
 
         def value(x: np.ndarray) -> float:
-            return float(cost[:h][x].sum() + join_m * _piece_starts(x, fol))
+            return float(cost[:h][x].sum() + join_m * count_pieces(x, fol))
     else:
         # Count first, d_comp second: the bonus of all segments together is 1/2,
         # less than one segment, so no loss in count is ever worth any gain in d_comp.

@@ -58,6 +58,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -198,11 +199,16 @@ class ShortTrack:
     accel_mps2: float | None = None
     curvature_1pm: np.ndarray | None = None
 
+    @cached_property
+    def _heading_grid_rad(self) -> np.ndarray:
+        # The curvature integrated from 0 at the start, once (write_crg asks per block).
+        c = self.curvature_1pm if self.curvature_1pm is not None else np.zeros(self.z_m.size)
+        return np.concatenate([[0.0], np.cumsum(0.5 * (c[1:] + c[:-1]) * self.ds_m)])
+
     def heading_rad(self, u0_m: float, du_m: float, count: int) -> np.ndarray:
         """Heading in rad at ``u0 + k du`` (the curvature integrated from 0 at the start)."""
-        c = self.curvature_1pm if self.curvature_1pm is not None else np.zeros(self.z_m.size)
-        phi = np.concatenate([[0.0], np.cumsum(0.5 * (c[1:] + c[:-1]) * self.ds_m)])
-        grid = np.arange(c.size) * self.ds_m
+        phi = self._heading_grid_rad
+        grid = np.arange(phi.size) * self.ds_m
         return np.interp(u0_m + np.arange(count) * du_m, grid, phi)
 
     @property

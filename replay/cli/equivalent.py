@@ -166,13 +166,12 @@ def _tracks(args: argparse.Namespace
     return table, rides, roads, files
 
 
-def _write_short(args: argparse.Namespace, doc: dict[str, Any], rides: dict[str, Any],
-                 roads: dict[str, str], files: dict[str, str]) -> dict[str, Any]:
-    from replay.loads import load_model
+def _write_short(args: argparse.Namespace, model: Any, doc: dict[str, Any],
+                 rides: dict[str, Any], roads: dict[str, str], files: dict[str, str]
+                 ) -> dict[str, Any]:
     from replay.ride_file import check_simulated_vehicle
     from replay.short_run import write_short_track
 
-    model = load_model(args.vehicle)
     if args.verify is not False:
         for loads in files.values():
             check_simulated_vehicle(loads, model.vehicle.fingerprint(),
@@ -220,6 +219,7 @@ def _raised(p_selected: dict[str, float], doc: dict[str, Any], tolerance: float
 def run(args: argparse.Namespace) -> int:
     from replay.equivalent import (
         EquivalentTrackError,
+        count_pieces,
         read_damage_table,
         segment_follows,
         select_equivalent,
@@ -241,12 +241,14 @@ def run(args: argparse.Namespace) -> int:
                 "track at the original speeds; pass --no-verify to write it without")
     promise = dict(zip(table.loads, _shares(args.p, table.loads), strict=True))
     objective = args.objective or ("written" if args.output else "segments")
-    join_cost_m = 0.0
-    if objective == "written":
+    model = None
+    if args.output or objective == "written":
         from replay.loads import load_model
 
-        # What a join adds at the least: one wheelbase of the road after, then the fade.
-        join_cost_m = load_model(args.vehicle).vehicle.wheelbase_m + args.join_m
+        model = load_model(args.vehicle)  # once: the joins' cost and the verification ride
+    # What a join adds at the least: one wheelbase of the road after, then the fade.
+    join_cost_m = (model.vehicle.wheelbase_m + args.join_m
+                   if model is not None and objective == "written" else 0.0)
     follows = segment_follows(table.keys)
 
     def select(p_selected: dict[str, float]) -> tuple[Any, dict[str, Any]]:
@@ -255,13 +257,13 @@ def run(args: argparse.Namespace) -> int:
                                 follows=follows, join_m=join_cost_m)
         doc = selection_table(sel, table.keys, table.lengths_m)
         doc["objective"] = {"minimised": objective, "join_cost_m": join_cost_m,
-                            "pieces": int(_pieces(sel.selected, follows))}
+                            "pieces": count_pieces(sel.selected, follows)}
         doc["p"] = promise
         doc["loads"] = {n: {"d_res": float(sel.d_res[i]), "d_tot": float(sel.d_tot[i]),
                             "share": float(sel.share[i])} for i, n in enumerate(table.loads)}
         if args.output:
             doc["output"] = args.output
-            doc.update(_write_short(args, doc, rides, roads, files))
+            doc.update(_write_short(args, model, doc, rides, roads, files))
         return sel, doc
 
     p_selected = dict(promise)
@@ -295,12 +297,6 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         _print_short(doc)
     return 0
-
-
-def _pieces(selected: tuple[int, ...], follows: Any) -> int:
-    """Runs of neighbouring segments in a selection."""
-    return sum(1 for k, h in enumerate(selected)
-               if k == 0 or not (follows[h] and selected[k - 1] == h - 1))
 
 
 def _print_short(doc: dict[str, Any]) -> None:
