@@ -34,7 +34,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Generic, Protocol, TypeVar
 
 from onboard.errors import ConfigError, InputError, excerpt
 from onboard.resample import CANONICAL, OPTIONAL
@@ -78,25 +78,40 @@ class IgnitionRef:
     off_value: float = 0.0
 
 
-@dataclass(frozen=True)
-class SignalMap:
-    """Canonical quantity -> DBC signal, plus the optional ignition signal."""
+class _HasQuantity(Protocol):
+    @property
+    def quantity(self) -> str: ...
 
-    signals: tuple[SignalRef, ...]
-    ignition: IgnitionRef | None = None
-    source: str = ""
+
+_Ref = TypeVar("_Ref", bound=_HasQuantity)
+
+
+class QuantityMap(Generic[_Ref]):
+    """What every signal map answers (DBC signals here, MF4 channels in
+    :class:`onboard.can.mf4.ChannelMap`): its quantities and each one's reference."""
+
+    signals: tuple[_Ref, ...]
 
     @property
     def quantities(self) -> tuple[str, ...]:
         """Mapped quantities, canonical first."""
         return tuple(r.quantity for r in self.signals)
 
-    def ref(self, quantity: str) -> SignalRef:
+    def ref(self, quantity: str) -> _Ref:
         """The reference of ``quantity``."""
         for r in self.signals:
             if r.quantity == quantity:
                 return r
         raise KeyError(quantity)
+
+
+@dataclass(frozen=True)
+class SignalMap(QuantityMap[SignalRef]):
+    """Canonical quantity -> DBC signal, plus the optional ignition signal."""
+
+    signals: tuple[SignalRef, ...]
+    ignition: IgnitionRef | None = None
+    source: str = ""
 
     def wanted(self) -> dict[str, tuple[str, ...]]:
         """DBC message -> signal names the map needs (for the decoders)."""

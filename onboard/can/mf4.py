@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from onboard.can.dbc import SIGNAL_MAP_SCHEMA, check_quantity_tables
+from onboard.can.dbc import SIGNAL_MAP_SCHEMA, QuantityMap, check_quantity_tables
 from onboard.compression import open_binary, split_suffix
 from onboard.errors import ConfigError, InputError, SignalError, excerpt
 from onboard.resample import CANONICAL, OPTIONAL
@@ -111,23 +111,13 @@ class ChannelRef:
 
 
 @dataclass(frozen=True)
-class ChannelMap:
+class ChannelMap(QuantityMap[ChannelRef]):
     """Canonical quantity -> MF4 channel (the shape of :class:`onboard.can.dbc.SignalMap`
     that :class:`onboard.can.session.RideSession` needs: quantities, no ignition)."""
 
     signals: tuple[ChannelRef, ...]
     source: str = ""
     ignition: None = None
-
-    @property
-    def quantities(self) -> tuple[str, ...]:
-        return tuple(r.quantity for r in self.signals)
-
-    def ref(self, quantity: str) -> ChannelRef:
-        for r in self.signals:
-            if r.quantity == quantity:
-                return r
-        raise KeyError(quantity)
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
