@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from onboard.errors import ConfigError, InputError, OnboardError
+from onboard.executors import USAGE, dask_executor, is_dask, is_local, local_workers
 from onboard.outfiles import atomic_write_bytes
 
 __all__ = [
@@ -286,34 +287,18 @@ def open_executor(spec: str, preload: Sequence[str] = ()) -> Iterator[Executor |
     if spec == "serial":
         yield None
         return
-    if spec == "local" or spec.startswith("local:"):
-        n = spec.partition(":")[2]
-        if (n and not n.isdigit()) or (n and int(n) < 1):
-            raise ConfigError(f"--executor {spec!r}: give local:N with N >= 1 workers")
-        pool = RestartingPool(int(n) if n else (os.cpu_count() or 1), preload)
+    if is_local(spec):
+        pool = RestartingPool(local_workers(spec, ConfigError), preload)
         try:
             yield pool
         finally:
             pool.shutdown()
         return
-    if spec.startswith(("dask://", "tcp://")):
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ConfigError("--executor dask://...: needs dask.distributed; install it with "
-                              "pip install 'motoprofile[dask]'") from None
-        address = "tcp://" + spec.split("://", 1)[1]
-        try:
-            client = Client(address, timeout="10s")
-        except OSError as exc:
-            raise ConfigError(f"--executor {spec}: no Dask scheduler answers at {address} "
-                              f"({exc}); start one (dask scheduler) or use local:N") from None
-        try:
-            yield client.get_executor()
-        finally:
-            client.close()
+    if is_dask(spec):
+        with dask_executor(spec, ConfigError) as executor:
+            yield executor
         return
-    raise ConfigError(f"--executor {spec!r}: use serial, local:N or dask://HOST:PORT")
+    raise ConfigError(f"--executor {spec!r}: {USAGE}")
 
 
 class RestartingPool(Executor):
