@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
@@ -62,8 +63,10 @@ def make_log(vehicle_id: str, index: int = 0, n_seconds: int = 60, *, seed: int 
     ``longitudinal=False`` makes a log as motoprofile wrote them before it
     measured longitudinal acceleration (neither).
     """
+    # zlib.crc32, not hash(): str hashes change with PYTHONHASHSEED, so every
+    # process (and every pytest-xdist worker) drew a different log.
     rng = np.random.default_rng(seed if seed is not None else
-                                abs(hash((vehicle_id, index))) % (2**32))
+                                zlib.crc32(f"{vehicle_id}\x00{index}".encode()))
     speed = np.clip(np.cumsum(rng.normal(0.0, 1.5, n_seconds)) + 20.0, 0.0, 45.0)
     klass = rng.choice(4, size=n_seconds, p=[0.35, 0.4, 0.2, 0.05])
     curv = np.full(n_seconds, math.nan)
