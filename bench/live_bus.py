@@ -23,9 +23,9 @@ import time
 import can
 import numpy as np
 
+from onboard.can.bus_reader import BusReader
 from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP, load_dbc, load_signal_map
 from onboard.can.frames import FrameBatch, concat_batches, messages_from_frames
-from onboard.can.live import BusReader
 from onboard.can.mcap_format import McapRecorder
 from onboard.can.runner import RecorderListener
 from onboard.can.session import RideSession

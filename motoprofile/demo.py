@@ -220,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
     from motoprofile.cli import main as cli_main
     from motoprofile.personas import draw_legs, load_personas
     from motoprofile.report import persona_comparison, write_report
-    from onboard.can.live import af_can_available
+    from onboard.can.bus import af_can_available
     from onboard.errors import ConfigError
     from replay.loads.validation import check_ride
 

@@ -53,7 +53,7 @@ def playback_for(bus: str, speed_factor: float | None) -> Playback:
     playback would squeeze the ride the onboard unit sees, so only 1 is
     accepted. ``udp_multicast`` stays on the loopback interface.
     """
-    from onboard.can.live import parse_bus_spec
+    from onboard.can.bus import parse_bus_spec
     from onboard.errors import ConfigError
 
     interface, channel = parse_bus_spec(bus)
@@ -106,8 +106,9 @@ def ride_customer(vehicle_id: str, legs: list[Any], seed: int, playback: Playbac
     ``work/vehicle_id``: from a thread on virtual, else from :func:`_play_in_child`."""
     import numpy as np
 
+    from onboard.can.bus import open_bus
+    from onboard.can.bus_reader import BusReader
     from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP, load_dbc, load_signal_map
-    from onboard.can.live import BusReader, open_bus
     from onboard.can.mcap_format import McapRecorder
     from onboard.can.runner import LiveRunner
     from onboard.can.session import RideSession

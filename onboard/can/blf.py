@@ -1,14 +1,20 @@
-"""A fast reader for Vector BLF files of classic CAN frames, straight into columns.
+"""Vector BLF logs (``.blf``): python-can's reader, and a fast one for classic CAN frames.
+
+:class:`BlfReader` is python-can's ``BLFReader`` behind
+:class:`onboard.can.logreader.FrameReader`: channels numbered as the file
+counts them (1 = "CAN 1"), and a header that promises more bytes than the
+file holds reported as truncated.
 
 python-can's ``BLFReader`` builds one ``can.Message`` per frame, which costs
-more than decoding and classifying the frame. :class:`FastBlfReader` walks
+more than decoding and classifying the frame. :class:`FastBlfReader` (the
+reader of the suffix table) walks
 the same objects (``LOG_CONTAINER`` with zlib or no compression, holding
 ``CAN_MESSAGE``/``CAN_MESSAGE2`` objects) and gathers the fields with numpy,
 giving the same frames and time stamps (bitwise: ``ts / 1e9`` or
 ``ts / 1e5`` plus the file's start time, as python-can computes them). A
 file with any other object (CAN FD, error frames, ...) is read by
 python-can's reader instead, so nothing is lost; damage is reported like
-every reader in :mod:`onboard.can.formats`.
+every reader in :mod:`onboard.can.logreader`.
 
 Layouts (Vector BLF, little-endian): object base header ``"LOBJ"``,
 header size (uint16), header version (uint16), object size (uint32), object
@@ -18,7 +24,7 @@ message body is channel (uint16), flags (uint8, 0x80 = remote), DLC
 (uint8), id (uint32, bit 31 = extended), 8 data bytes.
 
 Imports the standard library, numpy, python-can (file header only) and
-:mod:`onboard.can` modules below it.
+:mod:`onboard.can` modules below it (frames, logreader).
 """
 
 from __future__ import annotations
@@ -26,13 +32,14 @@ from __future__ import annotations
 import struct
 import zlib
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 
-from onboard.can.formats import BlfReader
 from onboard.can.frames import FLAG_REMOTE, FrameBatch
+from onboard.can.logreader import PythonCanReader
 
-__all__ = ["FastBlfReader"]
+__all__ = ["BlfReader", "FastBlfReader"]
 
 _BASE = struct.Struct("<4sHHLL")
 _CONTAINER = struct.Struct("<H6xL4x")
@@ -40,6 +47,38 @@ _LOG_CONTAINER = 10
 #: Most bytes one container may inflate to (python-can writes 128 KiB ones).
 _MAX_CONTAINER_BYTES = 64 * 2**20
 _CAN_TYPES = (1, 86)  # CAN_MESSAGE, CAN_MESSAGE2
+
+
+class BlfReader(PythonCanReader):
+    format_name = "Vector BLF"
+    reader_name = "BLFReader"
+
+    def _label(self, channel: Any) -> str:
+        # python-can counts BLF channels from 0; the file (and CANalyzer) from 1.
+        return str(channel + 1) if isinstance(channel, int) else super()._label(channel)
+
+    def _uncompressed_size(self) -> int:
+        raw = getattr(self, "_raw", None)
+        return raw.bytes_read if raw is not None else self.path.stat().st_size
+
+    def _check_complete(self, reader: Any, n_frames: int) -> None:
+        if self.counts.get("read/damaged_stream"):
+            return  # the stream's damage is the loss, already reported
+        size = self._uncompressed_size()
+        promised = int(getattr(reader, "file_size", 0) or 0)
+        objects = int(getattr(reader, "object_count", 0) or 0)
+        if promised and size < promised:
+            self.counts["read/truncated"] = self.counts.get("read/truncated", 0) + 1
+            self.errors.append(f"{self.path.name}: truncated: the header says {promised} bytes,"
+                               f" the file has {size}; {n_frames} frames were read")
+        elif not promised:
+            self.errors.append(f"{self.path.name}: the writer never closed this file (no size"
+                               f" in its header); {n_frames} frames were read")
+        if objects and n_frames < objects and not (promised and size < promised):
+            # Non-frame objects (e.g. status events) also count; report, not fail.
+            self.errors.append(f"{self.path.name}: the header counts {objects} objects, "
+                               f"{n_frames} CAN frames were read")
+
 
 
 class _Unsupported(Exception):

@@ -38,10 +38,13 @@ a new one begun) at ``max_bytes`` or ``max_s`` of recorded time. A restart
 never appends to an old file: each file name carries its start time and a
 sequence number. :func:`read_recording` reads complete files and recovers
 every message before the first damaged record of a truncated one, and says
-what it lost.
+what it lost. :class:`RecordingReader` puts the frames of a recording behind
+:class:`onboard.can.logreader.FrameReader` (the ``.mcap`` entry of the suffix
+table, compressed too).
 
-Imports the standard library, numpy, ``mcap``, :mod:`onboard.can.frames` and
-:mod:`onboard.resample` (the names of the quantities).
+Imports the standard library, numpy, ``mcap``, :mod:`onboard.can` modules
+above it (frames, logreader) and :mod:`onboard.resample` (the names of the
+quantities).
 """
 
 from __future__ import annotations
@@ -60,6 +63,7 @@ from typing import IO, Any, BinaryIO
 import numpy as np
 
 from onboard.can.frames import FLAG_ERROR, FLAG_FD, FLAG_REMOTE, FrameBatch, empty_batch
+from onboard.can.logreader import FrameReader
 from onboard.errors import ConfigError, InputError, excerpt
 
 __all__ = [
@@ -75,6 +79,7 @@ __all__ = [
     "TOPIC_SIGNALS",
     "McapRecorder",
     "Recording",
+    "RecordingReader",
     "decode_can_frame",
     "encode_can_frame",
     "iter_recording_frames",
@@ -588,3 +593,32 @@ def read_recording(paths: str | Path | list[Path], topics: tuple[str, ...] = (
             frames.append(col.take())
     return Recording(concat_batches(frames) if frames else empty_batch(), js, errors, counts,
                      None if last is None else last / 1e9)
+
+
+class RecordingReader(FrameReader):
+    """motoprofile's own MCAP recordings (frames of ``/can/frames``)."""
+
+    format_name = "motoprofile MCAP"
+    has_channels = False
+
+    def _batches(self) -> Iterator[FrameBatch]:
+        stream, raw = self._open_binary()
+        try:
+            magic = stream.peek(8)[:8] if hasattr(stream, "peek") else stream.read(8)
+            if magic[:5] != b"\x89MCAP":
+                self._raw = raw
+                self._refuse(ValueError("wrong magic bytes"))
+            if raw is None:
+                stream.close()
+                yield from iter_recording_frames(self.path, self.errors, self.counts,
+                                                 self.batch_size)
+                return
+            n = 0
+            for batch in iter_recording_frames(self.path, self.errors, self.counts,
+                                               self.batch_size, stream=stream):
+                n += len(batch)
+                yield batch
+            self._stream_damage(raw, n)
+        finally:
+            stream.close()
+

@@ -31,14 +31,15 @@ the channel's offsets), so channels at different rates are resampled onto
 the classifier's grid the way CAN signals are (:meth:`onboard.can.session.
 RideSession.push_samples`). A file that logs CAN frames (bus logging,
 ``CAN_DataFrame`` groups) is read as a CAN log instead
-(:func:`is_bus_logging`; :class:`onboard.can.formats.Mf4Reader`, one bus
-with ``channel``).
+(:func:`is_bus_logging`; :class:`Mf4Reader`, python-can's MF4 reader behind
+:class:`onboard.can.logreader.FrameReader`, one bus with ``channel``).
 
 Needs asammdf (the ``motoprofile[mf4]`` extra). A compressed file
 (``.mf4.gz`` ...) is inflated into memory, never to disk: asammdf seeks.
 
 Imports the standard library, numpy, asammdf (when reading),
-:mod:`onboard.compression`, :mod:`onboard.errors` and :mod:`onboard.can.dbc`.
+:mod:`onboard.compression`, :mod:`onboard.errors` and :mod:`onboard.can`
+modules above it (dbc, logreader).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ from typing import Any
 import numpy as np
 
 from onboard.can.dbc import SIGNAL_MAP_SCHEMA, QuantityMap, check_quantity_tables
+from onboard.can.logreader import PythonCanReader
 from onboard.compression import open_binary, split_suffix
 from onboard.errors import ConfigError, InputError, SignalError, excerpt
 from onboard.resample import CANONICAL, OPTIONAL
@@ -66,6 +68,7 @@ __all__ = [
     "UNITS",
     "ChannelMap",
     "ChannelRef",
+    "Mf4Reader",
     "Mf4Signals",
     "check_unit",
     "is_bus_logging",
@@ -334,3 +337,10 @@ def read_mf4_signals(path: str | Path, cmap: ChannelMap) -> Mf4Signals:
         return out
     finally:
         mdf.close()
+
+
+class Mf4Reader(PythonCanReader):
+    """An MF4 of CAN bus logging (:func:`is_bus_logging`), read by python-can's ``MF4Reader``."""
+
+    format_name = "ASAM MDF4"
+    reader_name = "MF4Reader"

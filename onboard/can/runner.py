@@ -1,6 +1,6 @@
 """The live onboard loop: bus reader -> ride session -> recorder, status line and spool.
 
-:class:`LiveRunner` takes frames from a :class:`onboard.can.live.BusReader`
+:class:`LiveRunner` takes frames from a :class:`onboard.can.bus_reader.BusReader`
 (which never waits for it), pushes them into a
 :class:`onboard.can.session.RideSession` whose listeners record MCAP
 (:class:`RecorderListener`), and at the end of a ride (ignition off, a long
@@ -27,9 +27,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from onboard.can.bus_reader import BusReader
 from onboard.can.dbc import SignalMap
 from onboard.can.frames import FrameBatch
-from onboard.can.live import BusReader
 from onboard.can.mcap_format import McapRecorder
 from onboard.can.session import RideSession, SessionListener
 from onboard.classified_log import ClassifiedLog, SecondRecord, curve_to_json, second_to_json

@@ -156,14 +156,14 @@ def _check_folders(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from onboard.can.live import (
+    from onboard.can.bus import (
         TRY_WITHOUT_HARDWARE,
-        BusReader,
         bus_from_config,
         can_filters_for,
         open_bus,
         parse_bus_spec,
     )
+    from onboard.can.bus_reader import BusReader
     from onboard.can.mcap_format import McapRecorder
     from onboard.can.runner import LiveRunner
     from onboard.can.session import RideSession

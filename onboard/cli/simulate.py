@@ -174,8 +174,8 @@ def play_on_bus(spec: str, options: dict[str, Any], batch: FrameBatch,
     """Send frames paced by their time stamps / ``speed_factor``; returns frames sent."""
     import can
 
+    from onboard.can.bus import TRY_WITHOUT_HARDWARE, open_bus, parse_bus_spec
     from onboard.can.frames import messages_from_frames
-    from onboard.can.live import TRY_WITHOUT_HARDWARE, open_bus, parse_bus_spec
 
     if not speed_factor > 0:
         raise ConfigError("--speed-factor must be positive")

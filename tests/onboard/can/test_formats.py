@@ -155,8 +155,7 @@ def test_garbage_file_is_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_fast_blf_path_equals_python_can(tmp_path: Path, short_frames) -> None:
-    from onboard.can.blf import FastBlfReader
-    from onboard.can.formats import BlfReader
+    from onboard.can.blf import BlfReader, FastBlfReader
 
     path = write(tmp_path / "r.blf", short_frames)
     fast = concat_batches(list(FastBlfReader(path).batches()))

@@ -11,8 +11,9 @@ import msgpack  # noqa: F401  python-can's udp_multicast needs it: a hard depend
 import numpy as np
 import pytest
 
+from onboard.can.bus import af_can_available, open_bus, parse_bus_spec
+from onboard.can.bus_reader import BusReader
 from onboard.can.frames import messages_from_frames
-from onboard.can.live import BusReader, af_can_available, open_bus, parse_bus_spec
 from onboard.can.mcap_format import McapRecorder, read_recording
 from onboard.can.runner import LiveRunner
 from onboard.can.session import RideSession

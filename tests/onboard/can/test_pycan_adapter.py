@@ -18,7 +18,7 @@ import pytest
 
 import onboard
 from onboard.can import pycan_adapter
-from onboard.can.live import bus_from_config, open_bus
+from onboard.can.bus import bus_from_config, open_bus
 from onboard.can.pycan_adapter import (
     _INTERNALS,
     CHECKED_RANGE,

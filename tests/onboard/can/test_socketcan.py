@@ -22,13 +22,9 @@ import can
 import numpy as np
 import pytest
 
-from onboard.can.live import (
-    BusReader,
-    SocketcanRxBus,
-    af_can_available,
-    can_filters_for,
-    open_bus,
-)
+from onboard.can.bus import af_can_available, can_filters_for, open_bus
+from onboard.can.bus_reader import BusReader
+from onboard.can.pycan_adapter import SocketcanRxBus
 
 pytestmark = pytest.mark.socketcan
 

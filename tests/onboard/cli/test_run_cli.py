@@ -17,9 +17,9 @@ import msgpack  # noqa: F401  python-can's udp_multicast needs it: a hard depend
 import pytest
 
 from motoprofile.cli import main
+from onboard.can.bus import open_bus
 from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP
 from onboard.can.frames import messages_from_frames
-from onboard.can.live import open_bus
 from onboard.can.mcap_format import read_recording
 from onboard.can.synth import ride_frames
 from onboard.classified_log import read_classified_log

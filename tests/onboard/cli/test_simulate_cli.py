@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from motoprofile.cli import main
+from onboard.can.bus_reader import BusReader
 from onboard.can.formats import open_reader
 from onboard.can.frames import concat_batches
-from onboard.can.live import BusReader
 
 
 def test_help(capsys) -> None:
