@@ -27,7 +27,8 @@ Rows are named by their number among the data rows (1 = the first row after
 the header) and their ``t_s``, which finds them in any editor.
 
 Imports numpy and :mod:`onboard` modules below it (csvio, errors, resample,
-rides, signals).
+rides, unit_checks); :mod:`onboard.signals`, the public face of signal input,
+builds on this module (``read_decoded_csv``: one ride).
 """
 
 from __future__ import annotations
@@ -41,19 +42,26 @@ import numpy as np
 
 from onboard.csvio import read_csv_columns
 from onboard.errors import SignalError
-from onboard.resample import MAX_TIME_S, Resampler, UniformSignals, concat, sample_checks
-from onboard.rides import RIDE_GAP_S, epoch_unit, ride_bounds, split_rides
-from onboard.signals import (
+from onboard.resample import (
     CANONICAL,
-    CANONICAL_WITH_T_S,
     DEFAULT_MAX_GAP_S,
     GPS,
     GPS_MAX_GAP_S,
+    MAX_TIME_S,
     OPTIONAL,
-    check_units,
+    Resampler,
+    UniformSignals,
+    concat,
+    sample_checks,
 )
+from onboard.rides import RIDE_GAP_S, epoch_unit, ride_bounds, split_rides
+from onboard.unit_checks import check_units
 
-__all__ = ["CHUNK_SAMPLES", "DecodedCsv", "DecodedRide", "SkippedRide", "read_decoded_rides"]
+__all__ = ["CANONICAL_WITH_T_S", "CHUNK_SAMPLES", "DecodedCsv", "DecodedRide", "SkippedRide",
+           "read_decoded_rides"]
+
+#: The required header of a decoded-signal CSV, in order.
+CANONICAL_WITH_T_S: tuple[str, ...] = ("t_s", *CANONICAL)
 
 #: Grid points per part of :meth:`DecodedRide.chunks` (bounds memory, not results).
 CHUNK_SAMPLES = 1 << 16

@@ -63,6 +63,8 @@ from onboard.limits import MAX_FS_HZ, MAX_TIME_S
 __all__ = [
     "CANONICAL",
     "DEFAULT_MAX_GAP_S",
+    "GPS",
+    "GPS_MAX_GAP_S",
     "LIMITS",
     "MAX_FS_HZ",
     "MAX_TIME_S",
@@ -113,6 +115,12 @@ REJECTION_REASONS: tuple[str, ...] = (
 )
 #: Default longest interval between two samples that is still interpolated, s.
 DEFAULT_MAX_GAP_S = 0.1
+#: GPS columns: often logged slower than the rest, so an empty cell there
+#: means "no fix in this row" rather than a rejected sample.
+GPS: tuple[str, ...] = ("lat_deg", "lon_deg")
+#: Default longest interpolated interval between GPS fixes, s (1 Hz GPS with
+#: one missed fix).
+GPS_MAX_GAP_S = 2.0
 
 
 def _grid_time(t0_s: float, k: int, fs_hz: float) -> float:

@@ -3,7 +3,8 @@
 ``onboard classify DIR_OR_GLOB... -o OUTDIR`` lands here (see
 :func:`onboard.cli.classify.is_batch`). Every file is classified alone by
 :func:`classify_item`, exactly as ``onboard classify FILE`` would (the same
-code, so the same logs), on the executor of ``--executor``; the state,
+code, :mod:`onboard.cli._classify`, so the same logs; this module does not
+import the command's module), on the executor of ``--executor``; the state,
 progress and summary are :mod:`onboard.batch`'s. Outputs mirror the input
 tree: ``archive/bike-7/0501.blf.gz`` -> ``OUTDIR/bike-7/0501.blf.gz.classified.json``
 (several rides: ``...classified.ride-1.json``, ...); a folder of ``onboard run``
@@ -40,6 +41,7 @@ from onboard.batch import (
     settings_digest,
     summary_table,
 )
+from onboard.cli._classify import check_rates, classify_input, curve_config, write_rides
 from onboard.errors import ConfigError, OnboardError
 
 __all__ = ["classify_item", "run_batch_command"]
@@ -50,7 +52,7 @@ _SHAPING = ("fs_hz", "max_gap_s", "ride_gap_s", "window_s", "curve_enter_deg",
 
 
 #: What every worker needs: imported once by the pool's fork server.
-_PRELOAD = ("onboard.cli.classify", "onboard.pipeline", "onboard.can.files",
+_PRELOAD = ("onboard.cli._classify", "onboard.pipeline", "onboard.can.files",
             "onboard.can.session", "onboard.can.formats", "onboard.decoded_csv")
 
 
@@ -67,7 +69,6 @@ def classify_item(item: BatchItem, args: argparse.Namespace) -> BatchOutcome:
     retries the file, then lists it).
     """
     from onboard.cli._common import load_vehicle_argument
-    from onboard.cli.classify import classify_input, write_rides
 
     t0 = time.monotonic()
     c0 = time.process_time()
@@ -103,7 +104,6 @@ def _reason(exc: BaseException, path: Path) -> str:
 def _check(args: argparse.Namespace) -> Path:
     """Refuse what a batch cannot do before any work; returns OUTDIR (made if missing)."""
     from onboard.cli._common import check_vehicle_id, load_vehicle_argument
-    from onboard.cli.classify import _check_rates, _curve_config
 
     if args.format == "parquet":
         from onboard.tables import pyarrow_or_error
@@ -132,8 +132,8 @@ def _check(args: argparse.Namespace) -> Path:
 
         check_fleet_url(args.fleet, args.insecure_http)
     check_vehicle_id(args.vehicle_id)
-    _check_rates(args)
-    _curve_config(args, load_vehicle_argument(args))
+    check_rates(args)
+    curve_config(args, load_vehicle_argument(args))
     return out
 
 
