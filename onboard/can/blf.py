@@ -50,6 +50,8 @@ _CAN_TYPES = (1, 86)  # CAN_MESSAGE, CAN_MESSAGE2
 
 
 class BlfReader(PythonCanReader):
+    """python-can's ``BLFReader``: every object type, one ``can.Message`` at a time."""
+
     format_name = "Vector BLF"
     reader_name = "BLFReader"
 
