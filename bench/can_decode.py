@@ -28,7 +28,7 @@ from onboard.can.frames import concat_batches, messages_from_frames
 from onboard.can.mcap_format import McapRecorder
 from onboard.can.session import RideSession
 from onboard.can.synth import ride_frames
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 

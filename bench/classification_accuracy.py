@@ -22,13 +22,9 @@ import numpy as np
 
 from onboard.iso8608 import CLASSES, gd_n0_m3
 from onboard.roughness import classify_roughness
-from onboard.testing import (
-    mismatched_vehicles,
-    piecewise_road,
-    random_speed_profile,
-    simulate_ride,
-    stationary_road,
-)
+from onboard.simulation.mismatch import mismatched_vehicles
+from onboard.simulation.ride import random_speed_profile, simulate_ride
+from onboard.simulation.road import piecewise_road, stationary_road
 from onboard.vehicle import default_vehicle
 
 SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0)

@@ -16,7 +16,8 @@ import numpy as np
 from _timing import best_of
 
 from onboard.roughness import classify_roughness
-from onboard.testing import simulate_ride, stationary_road
+from onboard.simulation.ride import simulate_ride
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle, mass_damping_stiffness
 from replay.loads.sensor_rides import MOTORCYCLE_DAMPERS
 

@@ -20,7 +20,8 @@ from _timing import best_of
 
 from onboard.iso8608 import band_weights
 from onboard.roughness import RoughnessClassifier, classify_roughness
-from onboard.testing import simulate_ride, stationary_road
+from onboard.simulation.ride import simulate_ride
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle
 
 FS_HZ = 200.0

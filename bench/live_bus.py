@@ -30,7 +30,7 @@ from onboard.can.mcap_format import McapRecorder
 from onboard.can.runner import RecorderListener
 from onboard.can.session import RideSession
 from onboard.can.synth import ride_frames
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 RATE_HZ = 8000.0

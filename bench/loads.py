@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from _timing import best_of
 
-from onboard.testing import stationary_road
+from onboard.simulation.road import stationary_road
 from replay.loads import KERNEL, LoadModel, simulate_loads
 
 

@@ -17,7 +17,8 @@ import numpy as np
 
 from onboard.iso8608 import BAND_CENTRES_CPM, gd_m3, gd_n0_m3, smooth_octave_bands
 from onboard.profile import profile_psd
-from replay.road import ClassLayout, RoadGenerator, RoadSettings, iso_sines, sine_sum_m
+from onboard.simulation.road import ClassLayout, iso_sines, sine_sum_m
+from replay.road import RoadGenerator, RoadSettings
 
 
 def _psd_dev(z: np.ndarray, ds: float, gd0: float) -> float:

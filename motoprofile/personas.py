@@ -19,7 +19,7 @@ import numpy as np
 
 from onboard.errors import ConfigError
 from onboard.iso8608 import class_index
-from onboard.testing import Leg
+from onboard.simulation.ride import Leg
 
 __all__ = ["LegTemplate", "Persona", "draw_legs", "load_personas"]
 

@@ -113,8 +113,8 @@ def ride_customer(vehicle_id: str, legs: list[Any], seed: int, playback: Playbac
     from onboard.can.session import RideSession
     from onboard.can.synth import ride_frames
     from onboard.cli.simulate import play_on_bus
+    from onboard.simulation.ride import scenario_ride
     from onboard.spool import Spool
-    from onboard.testing import scenario_ride
     from onboard.vehicle import default_vehicle
 
     vehicle = default_vehicle()

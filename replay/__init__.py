@@ -9,9 +9,10 @@ imports only those above it in this list:
 
 - :mod:`replay.errors`: ``ReplayError(OnboardError)`` and its subclasses.
 - :mod:`replay.crg`: the OpenCRG reader (roads to ride, short tracks read back).
-- :mod:`replay.road`: ISO 8608 profiles by sine superposition (Eq. 4.4-4.8,
-  correct one-sided amplitude; chirp-z and FFT generators), classes joined
-  without steps, lateral grid.
+- :mod:`replay.road`: a track's road settings and streamed generator (Eq.
+  4.4-4.8, built on the one ISO 8608 generator :mod:`onboard.simulation.road`:
+  correct one-sided amplitude, chirp-z and FFT methods, classes joined without
+  steps), lateral grid.
 - :mod:`replay.trajectory`: symmetric trapezoid curves (Eq. 4.9-4.11),
   repair and report of bad curves, heading and position, GPS deviation.
 - :mod:`replay.riders`: Table 4.5 riders and rider TOML files.

@@ -47,8 +47,8 @@ last point is free.
 Time along the profile: ``dt_i = 2 ds / (v_i + v_(i+1))`` (exact for
 constant acceleration); :func:`resample` gives 10 Hz samples.
 
-Imports numpy, :mod:`replay` modules (road layout, trajectory, riders) and
-:mod:`onboard.errors`.
+Imports numpy, :mod:`replay` modules (trajectory, riders),
+:mod:`onboard.simulation.road` (the road layout) and :mod:`onboard.errors`.
 """
 
 from __future__ import annotations
@@ -60,8 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from onboard.errors import ConfigError
+from onboard.simulation.road import ClassLayout
 from replay.riders import Rider
-from replay.road import ClassLayout
 from replay.trajectory import Trajectory
 
 __all__ = [

@@ -25,7 +25,7 @@ letter, a negative or non-finite distance, a profile without records, without
 distance or without a single classified second.
 
 Imports numpy, :mod:`onboard` (customer profile, ISO 8608 classes, curve
-record) and :mod:`replay` modules below it.
+record, the road's class layout) and :mod:`replay` modules below it.
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ import numpy as np
 from onboard.curves import Curve
 from onboard.customer_profile import CustomerProfile
 from onboard.iso8608 import CLASSES
+from onboard.simulation.road import ClassLayout
 from replay.errors import TrackInputError
-from replay.road import ClassLayout
 from replay.trajectory import (
     DEFAULT_MAX_CURVATURE_1PM,
     DEFAULT_MIN_CURVE_M,
@@ -60,7 +60,7 @@ class Track:
     vehicle_id:
         Whose profile it was built from.
     layout:
-        ISO 8608 class of each stretch (:class:`replay.road.ClassLayout`).
+        ISO 8608 class of each stretch (:class:`onboard.simulation.road.ClassLayout`).
     trajectory:
         Straights and trapezoid curves (:class:`replay.trajectory.Trajectory`).
     curve_issues:

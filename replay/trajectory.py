@@ -36,7 +36,7 @@ most 0.2 rad, which is exact to rounding.
 absolute position or heading.
 
 Imports numpy, :mod:`onboard.curves` (the curve record), :mod:`replay.errors` and
-:mod:`replay.road` (a search helper).
+:mod:`onboard.simulation.road` (a search helper).
 """
 
 from __future__ import annotations
@@ -48,8 +48,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from onboard.curves import Curve
+from onboard.simulation.road import sorted_searchsorted
 from replay.errors import TrackInputError
-from replay.road import sorted_searchsorted
 
 __all__ = [
     "DEFAULT_MAX_CURVATURE_1PM",

@@ -57,9 +57,8 @@ from typing import Any
 NOT_PACKAGES = frozenset({"tests", "bench", "tools", "docs", "build", "dist"})
 
 #: Test helpers and test-only oracles that production code must not import
-#: (issue 19). ``module`` or ``module:object``. ``onboard.testing`` is in fact
-#: the ride simulator that production uses; it is listed because its name says
-#: test helper, and the list will shrink as the modules move.
+#: (issue 19). ``module`` or ``module:object``. (``onboard.testing`` keeps only
+#: test-only helpers; the ride simulator is ``onboard.simulation``.)
 TEST_HELPERS = (
     "fleet.testing",
     "onboard.testing",

@@ -1,6 +1,6 @@
 """A simulated motorcycle's CAN bus: a synthetic ride as frames of the demo DBC.
 
-:func:`ride_frames` turns a :class:`onboard.testing.SyntheticRide` into the
+:func:`ride_frames` turns a :class:`onboard.simulation.ride.SyntheticRide` into the
 frames the demo bus (``onboard/data/demo.dbc``) would carry, encoded with
 the same DBC metadata the decoder uses (:func:`onboard.can.layout.insert_raw`):
 
@@ -31,7 +31,8 @@ import numpy as np
 
 from onboard.can.frames import FrameBatch
 from onboard.can.layout import MessageLayout, insert_raw, message_layout
-from onboard.testing import G_MPS2, SyntheticRide
+from onboard.constants import G_MPS2
+from onboard.simulation.ride import SyntheticRide
 
 __all__ = ["DEMO_RATES_HZ", "ride_frames"]
 

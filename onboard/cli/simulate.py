@@ -20,7 +20,7 @@ from onboard.outfiles import print_json
 
 if TYPE_CHECKING:
     from onboard.can.frames import FrameBatch
-    from onboard.testing import Leg
+    from onboard.simulation.ride import Leg
 
 DESCRIPTION = """\
 Play a simulated motorcycle ride as CAN frames of the shipped demo DBC
@@ -94,7 +94,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def parse_legs(items: list[str] | None) -> list[Leg]:
     """``LENGTH_M:CLASS:SPEED_MPS[:RADIUS_M]`` strings to legs."""
-    from onboard.testing import Leg
+    from onboard.simulation.ride import Leg
 
     legs = []
     for item in items or _DEFAULT_LEGS:
@@ -117,7 +117,7 @@ def _frames(args: argparse.Namespace, start_s: float) -> tuple[FrameBatch, Any]:
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.frames import concat_batches
     from onboard.can.synth import ride_frames
-    from onboard.testing import scenario_ride
+    from onboard.simulation.ride import scenario_ride
 
     if args.repeat < 1:
         raise ConfigError("--repeat must be at least 1")

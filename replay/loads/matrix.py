@@ -72,10 +72,10 @@ from onboard.durability import damage
 from onboard.histograms import ROAD_CLASSES, SPEED_BINS_MPS
 from onboard.iso8608 import class_index as iso_class_index
 from onboard.iso8608 import gd_n0_m3
+from onboard.simulation.road import fft_road_m
 from replay.loads import kinds as kind_specs
 from replay.loads.model import G_MPS2, LoadModel, LoadModelError, simulate_loads
 from replay.loads.special_events import special_event_maxima
-from replay.road import fft_road_m
 
 __all__ = [
     "CATEGORIES",

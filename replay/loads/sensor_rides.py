@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from onboard.dampers import DamperCurve
+from onboard.simulation.road import ClassLayout
 from replay.loads.model import LoadModel, LoadTimeFunctions, simulate_loads
-from replay.road import ClassLayout, RoadGenerator, RoadSettings
+from replay.road import RoadGenerator, RoadSettings
 
 __all__ = [
     "CLASS_SPEEDS_MPS",

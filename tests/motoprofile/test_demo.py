@@ -123,7 +123,7 @@ def test_real_time_playback_stamped_on_arrival_is_paced(tmp_path: Path) -> None:
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.mcap_format import read_recording
     from onboard.can.synth import ride_frames
-    from onboard.testing import Leg, scenario_ride
+    from onboard.simulation.ride import Leg, scenario_ride
     from onboard.vehicle import default_vehicle
 
     legs, seed, t0_s = [Leg(10.0, "C", 4.0)], 4, 1.0e9  # t0: far from the wall clock
@@ -155,7 +155,7 @@ def test_bike_in_a_child_process_on_a_bus_that_stamps_on_arrival(tmp_path: Path)
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.mcap_format import read_recording
     from onboard.can.synth import ride_frames
-    from onboard.testing import Leg, scenario_ride
+    from onboard.simulation.ride import Leg, scenario_ride
     from onboard.vehicle import default_vehicle
 
     legs, seed = [Leg(100.0 / 3.0, "C", 7.7, 150.0)], 7

@@ -21,7 +21,8 @@ from onboard.classified_log import (
 )
 from onboard.pipeline import classify_signals
 from onboard.roughness import classify_roughness
-from onboard.testing import simulate_ride, stationary_road
+from onboard.simulation.ride import simulate_ride
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle
 
 VEHICLE = default_vehicle()

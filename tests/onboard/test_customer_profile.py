@@ -17,7 +17,7 @@ from onboard.customer_profile import (
 )
 from onboard.errors import InputError, SchemaError
 from onboard.pipeline import classify_signals
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 T0 = datetime(2026, 5, 1, 8, 0, tzinfo=UTC)

@@ -10,7 +10,8 @@ import pytest
 from onboard.decoded_csv import read_decoded_rides
 from onboard.errors import SignalError
 from onboard.signals import CANONICAL, concat, read_decoded_csv, write_decoded_csv
-from onboard.testing import Leg, retimed_csv, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
+from onboard.testing import retimed_csv
 from onboard.vehicle import default_vehicle
 
 UNIX_S = 1_700_000_000.0  # 2023-11-14T22:13:20Z

@@ -18,7 +18,7 @@ from onboard.errors import ConfigError, InputError
 from onboard.histograms import LONGITUDINAL_ROWS_MPS2, longitudinal_row_index
 from onboard.longitudinal import LongitudinalEstimator, second_accelerations
 from onboard.pipeline import classify_signals
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 FS = 200
@@ -67,7 +67,7 @@ def test_rows_nearest_centre_ties_to_the_larger_magnitude() -> None:
 @pytest.fixture(scope="module")
 def log():
     # A ride from standstill to standstill: accelerating at 1.5 m/s^2, braking at 2.5 m/s^2
-    # (onboard.testing.scenario_ride), cruising at 15 m/s between.
+    # (onboard.simulation.ride.scenario_ride), cruising at 15 m/s between.
     ride = scenario_ride(default_vehicle(), [Leg(600, "B", 15.0)], seed=2)
     return classify_signals(ride.signals(), default_vehicle(), vehicle_id="bike-1",
                             start_time=datetime(2026, 5, 1, tzinfo=UTC), source_digest="d")

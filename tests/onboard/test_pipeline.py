@@ -12,7 +12,7 @@ from onboard.classified_log import from_json_dict, to_json_dict, validate_classi
 from onboard.errors import ConfigError
 from onboard.pipeline import RideClassifier, classify_signals
 from onboard.signals import UniformSignals
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 VEHICLE = default_vehicle()

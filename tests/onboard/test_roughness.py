@@ -1,7 +1,7 @@
 """Tests of the onboard roughness classifier (thesis Appendix B).
 
 Accuracy goals are those of the foundation issue; rides come from
-:mod:`onboard.testing` (ISO 8608 roads with the one-sided amplitude, the
+:mod:`onboard.simulation` (ISO 8608 roads with the one-sided amplitude, the
 half-vehicle's time-domain response, sampled at 100/200 Hz with 0.1 mm
 quantisation and noise).
 """
@@ -27,14 +27,9 @@ from onboard.roughness import (
     class_margin_dec,
     classify_roughness,
 )
-from onboard.testing import (
-    mismatched_vehicles,
-    piecewise_road,
-    random_speed_profile,
-    simulate_ride,
-    speed_ramps,
-    stationary_road,
-)
+from onboard.simulation.mismatch import mismatched_vehicles
+from onboard.simulation.ride import random_speed_profile, simulate_ride, speed_ramps
+from onboard.simulation.road import piecewise_road, stationary_road
 from onboard.vehicle import default_vehicle
 
 VEHICLE = default_vehicle()

@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from onboard.errors import ConfigError
-from onboard.testing import mismatched_vehicles
+from onboard.simulation.mismatch import mismatched_vehicles
 from onboard.transfer import (
     damping_response,
     delay_free_response,
@@ -139,7 +139,7 @@ def test_random_vehicles_equal_direct_solve(
 # --- the classifier's fast path -------------------------------------------------------
 
 # Every vehicle the tests use: the default, with travel ratios, and the model
-# mismatches of the accuracy goals (onboard.testing.mismatched_vehicles).
+# mismatches of the accuracy goals (onboard.simulation.mismatch.mismatched_vehicles).
 _VEHICLES = {"default": default_vehicle(),
              "travel-ratios": default_vehicle().replace(front_travel_ratio=0.6,
                                                         rear_travel_ratio=1.7),

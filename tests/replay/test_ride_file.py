@@ -15,7 +15,7 @@ import pytest
 
 from motoprofile.cli import main
 from onboard.csvio import read_csv_columns, write_csv_columns
-from onboard.testing import stationary_road
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle
 from replay.opencrg import write_crg
 from replay.ride_file import RIDE_SCHEMA, ride_file_path, sha256_file

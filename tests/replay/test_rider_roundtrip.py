@@ -4,7 +4,7 @@ A track of straights and trapezoid curves (radii 25-700 m) on classes A-D
 gets the known rider's speed profile from :func:`replay.speed.speed_profile`
 (Eq. 4.12, the gg circle of Eq. 4.13, v(r) per class). That speed and the
 lean ``atan(v^2 c / g)`` drive the half-vehicle over an ISO 8608 road of
-each stretch's class (:func:`onboard.testing.simulate_ride`), the result is
+each stretch's class (:func:`onboard.simulation.ride.simulate_ride`), the result is
 classified like a real ride (:func:`onboard.pipeline.classify_signals`), and
 :func:`onboard.rider_profile.rider_profile_from_logs` derives the rider,
 which must match the known one within 5 % (the issue's acceptance figure),
@@ -22,7 +22,8 @@ import pytest
 from onboard.iso8608 import CLASSES
 from onboard.pipeline import classify_signals
 from onboard.rider_profile import ProfileSettings, RiderProfile, rider_profile_from_logs, rider_toml
-from onboard.testing import piecewise_road, simulate_ride
+from onboard.simulation.ride import simulate_ride
+from onboard.simulation.road import piecewise_road
 from onboard.vehicle import default_vehicle
 from replay.riders import BUILTIN_RIDERS, Rider, load_rider
 from replay.road import ClassLayout

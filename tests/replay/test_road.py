@@ -1,4 +1,8 @@
-"""Tests of replay.road: ISO 8608 roads by sine superposition (thesis Section 4.2.3)."""
+"""Tests of replay.road: a track's road settings and its streamed generator (thesis 4.2.3).
+
+The generator's own functions (lines, sums, class layout) are tested in
+tests/onboard/simulation/test_road.py.
+"""
 
 from __future__ import annotations
 
@@ -8,61 +12,14 @@ import pytest
 from onboard.errors import ConfigError
 from onboard.iso8608 import BAND_CENTRES_CPM, CLASSES, gd_m3, gd_n0_m3, smooth_octave_bands
 from onboard.profile import classify_profile, profile_psd
+from onboard.simulation.road import fft_road_m, fft_spectrum, log_amplitude, sine_sum_grid_m
 from replay.road import (
     ClassLayout,
     RoadGenerator,
     RoadSettings,
-    fft_road_m,
-    fft_spectrum,
-    iso_sines,
     lateral_grid_m,
     lateral_positions_m,
-    log_amplitude,
-    sine_sum_grid_m,
-    sine_sum_m,
-    sorted_searchsorted,
 )
-
-
-def test_thesis_lines_and_one_sided_amplitude() -> None:
-    # Thesis Eq. 4.6-4.8: 1,000 lines from 0.011 to 2.83 cycles/m.
-    sp = iso_sines(gd_n0_m3("C"), seed=1)
-    assert sp.n_cpm.size == 1000
-    assert sp.n_cpm[0] == pytest.approx(0.011) and sp.n_cpm[-1] == pytest.approx(2.83)
-    dn = (2.83 - 0.011) / 999
-    # docs/architecture.md §3.3: A_i = sqrt(2 G_d(n_i) dn); the thesis' Eq. 4.5 has no 2.
-    np.testing.assert_allclose(sp.amplitude_m**2, 2 * gd_m3(sp.n_cpm, 256e-6) * dn, rtol=1e-12)
-    thesis = iso_sines(gd_n0_m3("C"), seed=1, amplitude="thesis")
-    np.testing.assert_allclose(thesis.amplitude_m**2 * 2, sp.amplitude_m**2, rtol=1e-12)
-    assert np.all((sp.phase_rad >= 0) & (sp.phase_rad < 2 * np.pi))
-    # Seeds are reproducible and differ from each other.
-    np.testing.assert_array_equal(iso_sines(seed=1).phase_rad, iso_sines(seed=1).phase_rad)
-    assert not np.array_equal(iso_sines(seed=1).phase_rad, iso_sines(seed=2).phase_rad)
-
-
-@pytest.mark.parametrize("start_m", [0.0, 12.345, 987654.3])
-def test_chirp_z_evaluation_equals_the_plain_sum(start_m: float) -> None:
-    sp = iso_sines(1.0, seed=4)
-    n, ds = 3000, 0.05
-    fast = sine_sum_grid_m(sp, start_m, ds, n, block=700)
-    plain = sine_sum_m(sp, start_m + np.arange(n) * ds)
-    # Exact to rounding: within 1e-10 of the sum of the amplitudes.
-    np.testing.assert_allclose(fast, plain, rtol=0, atol=1e-10 * sp.amplitude_m.sum())
-
-
-def test_fft_road_is_the_sum_of_its_lines() -> None:
-    n, ds = 1001, 0.05
-    z = fft_road_m(n, ds, 2.0, n_max_cpm=8.0, seed=2)
-    spec = fft_spectrum(n, ds, 2.0, n_max_cpm=8.0, seed=2)
-    plain = sine_sum_m(spec, np.arange(n) * ds)
-    np.testing.assert_allclose(z, plain, rtol=0, atol=1e-12 * spec.amplitude_m.sum())
-    # Lines n_i = i / L inside the band, amplitude sqrt(2 G_d dn) with dn = 1 / L,
-    # L an even number of samples >= the road with small prime factors (1024 here).
-    length = 1.0 / float(np.mean(np.diff(spec.n_cpm)))
-    assert length == pytest.approx(1024 * ds)
-    np.testing.assert_allclose(spec.n_cpm * length, np.rint(spec.n_cpm * length), atol=1e-9)
-    np.testing.assert_allclose(spec.amplitude_m**2, 2 * gd_m3(spec.n_cpm, 2.0) / length,
-                               rtol=1e-12)
 
 
 def _octave_check(z: np.ndarray, ds: float, gd0: float, band: tuple[float, float]) -> np.ndarray:
@@ -164,18 +121,6 @@ def test_class_changes_are_smooth_and_slope_is_bounded() -> None:
     assert np.all(np.abs(slope) <= limit * 1.01 + 1e-9)
 
 
-def test_blend_zero_gives_steps_and_layout_rules() -> None:
-    layout = ClassLayout(np.array([0.0, 10.0, 20.0]), np.array([0, 2]))
-    a = log_amplitude(layout, np.array([9.99, 10.0]), 0.0)
-    np.testing.assert_allclose(a, 0.5 * np.log([16e-6, 256e-6]))
-    np.testing.assert_array_equal(layout.class_at(np.array([-1.0, 0.0, 9.99, 10.0, 25.0])),
-                                  [0, 0, 0, 2, 2])
-    with pytest.raises(ConfigError, match="boundaries"):
-        ClassLayout(np.array([0.0, 5.0, 5.0]), np.array([0, 1]))
-    with pytest.raises(ConfigError, match=r"0\.\.7"):
-        ClassLayout(np.array([0.0, 5.0]), np.array([8]))
-
-
 def test_settings_are_checked() -> None:
     with pytest.raises(ConfigError, match="Nyquist"):
         RoadSettings(n_max_cpm=12.0, ds_m=0.05)
@@ -200,11 +145,37 @@ def test_lateral_grid_is_the_same_profile_across() -> None:
         lateral_positions_m(3.0, 1)
 
 
-def test_sorted_searchsorted_equals_numpy() -> None:
-    rng = np.random.default_rng(0)
-    edges = np.sort(np.concatenate((rng.uniform(0, 100, 60), [5.0, 5.0])))
-    s = np.sort(np.concatenate((rng.uniform(-10, 110, 2000), edges[::3])))
-    np.testing.assert_array_equal(sorted_searchsorted(edges, s, "left"),
-                                  np.searchsorted(edges, s, "left"))
-    np.testing.assert_array_equal(sorted_searchsorted(edges, s, "right"),
-                                  np.searchsorted(edges, s, "right"))
+# Replay's roads before the generator moved to onboard.simulation.road
+# (computed at commit f19ad9c, numpy 2 on x86-64): nine samples spread over
+# the road and the rms. The damage-matrix cache of replay.loads is keyed by
+# the inputs, not by the road, so these must not change. Tolerance: 1e-12 of
+# the rms, rounding only (another draw or phase convention changes every sample).
+_LAYOUT = ((0.0, 300.0, 310.0, 900.0), (2, 4, 3))
+_REFERENCE = {
+    "sines": ([-0.003981040875664886, 0.019365819089180787, 0.014412947348228853,
+               0.012437849444478307, -0.01897768324420446, -0.039695227022285846,
+               0.024763945201979953, -0.03612669772785288, -0.010295985869580769],
+              0.0295127519955754),
+    "fft": ([0.004571561397135384, -0.014960091066598923, 0.018729087770652044,
+             0.0011813155406498385, 0.01305884916650766, -0.014866524187292115,
+             0.033159583556136026, -0.023214443440052378, 0.007354014942555218],
+            0.026200138806822208),
+    # fft_road_m(12345, 0.05, 2.0, seed=2): the unit roads of replay.loads.matrix.
+    "fft_road_m": ([0.021753420339364022, -2.4441460412042515, -1.320414983324578,
+                    1.649820011100303, 2.4566758963589046, 0.06591896507436411,
+                    2.627983121040356, -0.22159471153326699, 1.8063292952879206],
+                   1.3824387396713882),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_REFERENCE))
+def test_replay_roads_are_unchanged_for_a_seed(case: str) -> None:
+    if case == "fft_road_m":
+        z = fft_road_m(12345, 0.05, 2.0, seed=2)
+    else:
+        layout = ClassLayout(np.array(_LAYOUT[0]), np.array(_LAYOUT[1]))
+        z = RoadGenerator(layout, RoadSettings(method=case), seed=5).elevation_m()
+    samples, rms = _REFERENCE[case]
+    idx = np.linspace(0, z.size - 1, 9).astype(int)
+    np.testing.assert_allclose(z[idx], samples, rtol=0, atol=1e-12 * rms)
+    assert float(np.sqrt(np.mean(z**2))) == pytest.approx(rms, rel=1e-12)

@@ -6,7 +6,7 @@ import pytest
 
 from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP, load_dbc, load_signal_map
 from onboard.can.synth import ride_frames
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 #: Bus time of the first sample of the test rides (2026-05-01T08:30:00Z).

@@ -202,7 +202,7 @@ def test_onboard_run_foxglove_serves_the_ride(tmp_path: Path) -> None:
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.frames import messages_from_frames
     from onboard.can.synth import ride_frames
-    from onboard.testing import Leg, scenario_ride
+    from onboard.simulation.ride import Leg, scenario_ride
     from onboard.vehicle import default_vehicle
 
     port = _free_port()

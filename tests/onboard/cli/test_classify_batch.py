@@ -327,7 +327,7 @@ def test_a_folder_of_rotated_mcap_files_is_one_recording(tmp_path: Path, rides,
     from onboard.can.dbc import DEMO_DBC, load_dbc
     from onboard.can.mcap_format import McapRecorder
     from onboard.can.synth import ride_frames
-    from onboard.testing import Leg, scenario_ride
+    from onboard.simulation.ride import Leg, scenario_ride
     from onboard.vehicle import default_vehicle
 
     rec_dir = tmp_path / "archive" / "bike-1" / "rec"

@@ -12,7 +12,8 @@ import pytest
 from motoprofile.cli import main
 from onboard.classified_log import read_classified_log
 from onboard.signals import UniformSignals, write_decoded_csv
-from onboard.testing import Leg, retimed_csv, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
+from onboard.testing import retimed_csv
 from onboard.vehicle import default_vehicle
 
 

@@ -1,6 +1,6 @@
 """``motoprofile onboard rider-profile`` from the command line, good and bad input.
 
-The logs are synthetic rides of :func:`onboard.testing.scenario_ride`, whose
+The logs are synthetic rides of :func:`onboard.simulation.ride.scenario_ride`, whose
 rider is known: 4.0 m/s^2 in curves, 1.5 m/s^2 accelerating, 2.5 m/s^2
 braking, and the legs' cruising speeds.
 """
@@ -22,7 +22,7 @@ from onboard.classified_log import (
     write_classified_log,
 )
 from onboard.pipeline import classify_signals
-from onboard.testing import Leg, scenario_ride
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 G = 9.80665

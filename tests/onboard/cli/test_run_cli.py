@@ -23,8 +23,8 @@ from onboard.can.live import open_bus
 from onboard.can.mcap_format import read_recording
 from onboard.can.synth import ride_frames
 from onboard.classified_log import read_classified_log
+from onboard.simulation.ride import Leg, scenario_ride
 from onboard.spool import Spool
-from onboard.testing import Leg, scenario_ride
 from onboard.vehicle import default_vehicle
 
 MOTOPROFILE = [sys.executable, "-m", "motoprofile"]

@@ -10,7 +10,7 @@ import pytest
 from motoprofile.cli import main
 from onboard.csvio import read_csv_columns, write_csv_columns
 from onboard.signals import read_decoded_csv
-from onboard.testing import stationary_road
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle
 from replay.crg import read_crg
 

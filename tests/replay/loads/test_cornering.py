@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from onboard.curves import CurveDetectorConfig, curvature_1pm, roll_angle_rad
-from onboard.testing import stationary_road
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle
 from replay.loads import DamperTable, LoadModel, simulate_loads
 from replay.loads.cornering import cornering_state, project_road

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from onboard.testing import stationary_road
+from onboard.simulation.road import stationary_road
 from onboard.vehicle import default_vehicle, mass_damping_stiffness
 from replay.loads import KERNEL, DamperTable, LoadModel, LoadModelError, simulate_loads
 from replay.loads.model import G_MPS2
