@@ -1,4 +1,4 @@
-"""Test helpers for onboard: hostile inputs made from good ones.
+"""Test helpers for onboard: hostile inputs made from good ones, a PSD check of roads.
 
 Only for ``tests/`` and ``bench/``; production code imports nothing from
 here (an import-linter contract, docs/architecture.md §2.1). The ride
@@ -10,7 +10,24 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["retimed_csv"]
+import numpy as np
+
+from onboard.iso8608 import BAND_CENTRES_CPM, gd_m3, smooth_octave_bands
+from onboard.profile import profile_psd
+
+__all__ = ["octave_deviation_log10", "retimed_csv"]
+
+
+def octave_deviation_log10(z_m: np.ndarray, ds_m: float, gd_n0_m3: float,
+                           band_cpm: tuple[float, float], min_bands: int) -> np.ndarray:
+    """log10(smoothed Welch PSD / G_d) of a profile at the octave centres whose
+    smoothing support (``n_c / 2 .. 2 n_c``) lies inside the generated band (the
+    others see no or half their content); at least ``min_bands`` of them."""
+    n, psd = profile_psd(z_m, ds_m)
+    smoothed, _ = smooth_octave_bands(n[1:], psd[1:])
+    inside = (BAND_CENTRES_CPM / 2 >= band_cpm[0]) & (BAND_CENTRES_CPM * 2 <= band_cpm[1])
+    assert inside.sum() >= min_bands
+    return np.log10(smoothed[inside] / gd_m3(BAND_CENTRES_CPM[inside], gd_n0_m3))
 
 
 def retimed_csv(src: str | Path, dst: str | Path,

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from onboard.errors import ConfigError
-from onboard.iso8608 import BAND_CENTRES_CPM, CLASSES, gd_m3, gd_n0_m3, smooth_octave_bands
-from onboard.profile import classify_profile, profile_psd
+from onboard.iso8608 import CLASSES, gd_n0_m3
+from onboard.profile import classify_profile
 from onboard.simulation.road import fft_road_m, fft_spectrum, log_amplitude, sine_sum_grid_m
+from onboard.testing import octave_deviation_log10
 from replay.road import (
     ClassLayout,
     RoadGenerator,
@@ -23,13 +24,8 @@ from replay.road import (
 
 
 def _octave_check(z: np.ndarray, ds: float, gd0: float, band: tuple[float, float]) -> np.ndarray:
-    """log10(smoothed Welch PSD / G_d) at the octave centres whose smoothing support lies
-    inside the generated band (the others see no or half their content)."""
-    n, psd = profile_psd(z, ds)
-    smoothed, _ = smooth_octave_bands(n[1:], psd[1:])
-    inside = (BAND_CENTRES_CPM / 2 >= band[0]) & (BAND_CENTRES_CPM * 2 <= band[1])
-    assert inside.sum() >= 6
-    return np.log10(smoothed[inside] / gd_m3(BAND_CENTRES_CPM[inside], gd0))
+    """log10(smoothed Welch PSD / G_d) at the octave centres inside the band (at least 6)."""
+    return octave_deviation_log10(z, ds, gd0, band, min_bands=6)
 
 
 @pytest.mark.parametrize("method", ["sines", "fft"])

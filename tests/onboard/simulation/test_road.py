@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from onboard.errors import ConfigError
-from onboard.iso8608 import BAND_CENTRES_CPM, gd_m3, gd_n0_m3, smooth_octave_bands
-from onboard.profile import profile_psd
+from onboard.iso8608 import gd_m3, gd_n0_m3
 from onboard.simulation.road import (
     ClassLayout,
     fft_road_m,
@@ -25,6 +24,7 @@ from onboard.simulation.road import (
     sorted_searchsorted,
     stationary_road,
 )
+from onboard.testing import octave_deviation_log10
 
 
 def test_thesis_lines_and_one_sided_amplitude() -> None:
@@ -115,13 +115,8 @@ def test_cosine_wave_and_even_length_keep_the_lines() -> None:
 
 def _octave_deviation(z: np.ndarray, ds: float, gd0: float, band: tuple[float, float]
                       ) -> np.ndarray:
-    """log10(smoothed Welch PSD / G_d) at the octave centres whose smoothing support
-    (n_c / 2 .. 2 n_c) lies inside the generated band."""
-    n, psd = profile_psd(z, ds)
-    smoothed, _ = smooth_octave_bands(n[1:], psd[1:])
-    inside = (BAND_CENTRES_CPM / 2 >= band[0]) & (BAND_CENTRES_CPM * 2 <= band[1])
-    assert inside.sum() >= 8
-    return np.log10(smoothed[inside] / gd_m3(BAND_CENTRES_CPM[inside], gd0))
+    """log10(smoothed Welch PSD / G_d) at the octave centres inside the band (at least 8)."""
+    return octave_deviation_log10(z, ds, gd0, band, min_bands=8)
 
 
 @pytest.mark.parametrize("cls", ["B", "D"])
