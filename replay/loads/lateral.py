@@ -74,20 +74,20 @@ from onboard.histograms import LATERAL_ROWS_1PM, SPEED_BINS_MPS, lateral_row_ind
 from onboard.histograms import lateral_valid_cells as _valid_cells
 from onboard.pipeline import curve_config_for
 from onboard.vehicle import Vehicle
+from replay.loads.cell import (
+    LATERAL_LOADS,
+    CellResult,
+    KindSpec,
+    MatrixSettings,
+    manoeuvre_cell,
+    manoeuvre_road_m,
+)
 from replay.loads.cornering import cornering_state
-from replay.loads.kinds import KindSpec
-from replay.loads.matrix import CellResult, MatrixSettings, manoeuvre_cell, manoeuvre_road_m
 from replay.loads.model import LoadModel, simulate_loads
 
 __all__ = ["LATERAL_LOADS", "MANOEUVRE_S", "PHASES", "REFERENCE_CELL", "SPEC", "counted_seconds",
            "curvature_profile", "manoeuvre_seconds_by_row", "simulate_lateral_cell"]
 
-#: Loads of the lateral matrices and the load-time-function column each is taken from.
-LATERAL_LOADS: dict[str, str] = {
-    "fy_front_n": "fy_front_n", "fy_rear_n": "fy_rear_n",
-    "fz_front_n_lateral": "fz_front_n", "fz_rear_n_lateral": "fz_rear_n",
-    "fs_front_n_lateral": "fs_front_n", "fs_rear_n_lateral": "fs_rear_n",
-}
 #: The standard curve: into the curvature, held, out again (thesis Section 5.4), s each.
 MANOEUVRE_S: tuple[float, float, float] = (1.0, 1.0, 1.0)
 #: Positions of the curve on the log's second clock averaged in ``s_ij``.

@@ -55,20 +55,20 @@ from onboard.histograms import (
     longitudinal_row_index,
 )
 from onboard.longitudinal import second_accelerations
-from replay.loads.kinds import KindSpec
-from replay.loads.matrix import CellResult, MatrixSettings, manoeuvre_cell, manoeuvre_road_m
+from replay.loads.cell import (
+    LONGITUDINAL_LOADS,
+    CellResult,
+    KindSpec,
+    MatrixSettings,
+    manoeuvre_cell,
+    manoeuvre_road_m,
+)
 from replay.loads.model import LoadModel, simulate_loads
 
 __all__ = ["CRUISE_ROW", "LONGITUDINAL_LOADS", "REFERENCE_CELL", "SPEC", "counted_seconds",
            "manoeuvre_seconds_by_row", "phase_s", "simulate_longitudinal_cell",
            "speed_profile"]
 
-#: Loads of the longitudinal matrices and the load-time-function column of each.
-LONGITUDINAL_LOADS: dict[str, str] = {
-    "fx_front_n": "fx_front_n", "fx_rear_n": "fx_rear_n",
-    "fz_front_n_longitudinal": "fz_front_n", "fz_rear_n_longitudinal": "fz_rear_n",
-    "fs_front_n_longitudinal": "fs_front_n", "fs_rear_n_longitudinal": "fs_rear_n",
-}
 #: The row of steady riding (0 g).
 CRUISE_ROW = LONGITUDINAL_ROWS_MPS2.index(0.0)
 #: Reference of ``special_damage_ratio``: braking at 0.2 g at 10 m/s (a gentle stop).

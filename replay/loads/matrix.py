@@ -59,9 +59,9 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -70,9 +70,16 @@ import numpy as np
 from onboard.damage_matrix import KINDS, DamageMatrix
 from onboard.durability import damage
 from onboard.histograms import ROAD_CLASSES, SPEED_BINS_MPS
-from onboard.iso8608 import class_index as iso_class_index
 from onboard.iso8608 import gd_n0_m3
 from replay.loads import kinds as kind_specs
+from replay.loads.cell import (
+    LOADS,
+    CellResult,
+    MatrixSettings,
+    loads_of,
+    manoeuvre_cell,
+    manoeuvre_road_m,
+)
 from replay.loads.model import G_MPS2, LoadModel, LoadModelError, simulate_loads
 from replay.loads.special_events import special_event_maxima
 from replay.road import fft_road_m
@@ -95,91 +102,10 @@ __all__ = [
     "static_loads",
 ]
 
-#: Loads the built-in model gives on a straight road at constant speed.
-LOADS: tuple[str, ...] = ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n")
 #: Load categories of a cell (thesis Section 2.2.1, Fig. 4.10).
 CATEGORIES: tuple[str, ...] = ("service", "special", "misuse")
 #: Class and speed of the thesis' reference cell (Table 4.6: B at 10 m/s).
 REFERENCE_CELL: tuple[int, float] = (1, 10.0)
-
-
-@dataclass(frozen=True)
-class MatrixSettings:
-    """How the cells are simulated and reduced."""
-
-    length_m: float = 200.0
-    seeds: int = 5
-    beta: float = 5.0
-    window_s: float = 1.0
-    run_in_s: float = 2.0
-    ds_m: float = 0.05
-    service_factor: float | None = None
-    max_lift_off_share: float = 1.0
-    service_limits_n: Mapping[str, float] = field(default_factory=dict)
-    misuse_limits_n: Mapping[str, float] = field(default_factory=dict)
-    special_damage_ratio: float | None = None
-    #: ISO 8608 class of the road under the lateral and longitudinal manoeuvres
-    #: ("A".."H"), or None for a smooth road (no roughness at all).
-    road_class: str | None = "A"
-
-    def __post_init__(self) -> None:
-        if self.length_m <= 0 or self.seeds < 1 or self.window_s <= 0 or self.ds_m <= 0:
-            raise LoadModelError("length_m, seeds, window_s and ds_m must be positive")
-        if not 0 <= self.max_lift_off_share <= 1:
-            raise LoadModelError("max_lift_off_share must be between 0 and 1")
-        if self.service_factor is not None and self.service_factor <= 1:
-            raise LoadModelError("service_factor must exceed 1 (it multiplies the static load)")
-        if self.special_damage_ratio is not None and not self.special_damage_ratio > 0:
-            raise LoadModelError("special_damage_ratio must be > 0 (a multiple of the damage "
-                                 "of class B at 10 m/s)")
-        if self.road_class is not None:
-            try:
-                iso_class_index(self.road_class)
-            except Exception:
-                raise LoadModelError(f"road_class must be one of A..H or None (a smooth "
-                                     f"road), got {self.road_class!r}") from None
-        every = [name for kind in KINDS for name in loads_of(kind)]
-        for name in ("service_limits_n", "misuse_limits_n"):
-            limits = getattr(self, name)
-            unknown = set(limits) - set(every)
-            if unknown:
-                raise LoadModelError(f"{name.removesuffix('_n').replace('_', ' ')} for "
-                                     f"unknown loads {sorted(unknown)}; the model gives "
-                                     f"{every}")
-            if any(not (isinstance(x, int | float) and x > 0) for x in limits.values()):
-                raise LoadModelError(f"{name}: limits must be positive forces in N")
-
-    def key_fields(self, kind: str = "vertical") -> dict[str, Any]:
-        """What changes a cell's result of ``kind`` (for the cache key)."""
-        d = asdict(self)
-        for name in ("seeds", "service_factor", "service_limits_n", "max_lift_off_share",
-                     "misuse_limits_n", "special_damage_ratio"):
-            d.pop(name)
-        if kind == "vertical":
-            d.pop("road_class")  # a vertical cell's class is the cell: keys as before
-        else:
-            for name in ("length_m", "window_s"):  # the manoeuvre sets them
-                d.pop(name)
-        return d
-
-
-def loads_of(kind: str) -> tuple[str, ...]:
-    """The matrix loads of ``kind`` (``vertical``, ``lateral``, ``longitudinal``)."""
-    if kind == "vertical":
-        return LOADS
-    return tuple(kind_specs.spec(kind).loads)
-
-
-@dataclass(frozen=True)
-class CellResult:
-    """One cell and seed: per-window damage and maximum of each load."""
-
-    class_index: int
-    speed_mps: float
-    seed: int
-    damage_per_window: dict[str, list[float]]
-    max_load_n: dict[str, float]
-    lift_off_share: float = 0.0
 
 
 def static_loads(model: LoadModel) -> dict[str, float]:
@@ -217,43 +143,6 @@ def simulate_cell(model: LoadModel, class_index: int, speed_mps: float, seed: in
     counted = float(np.sum(keep)) / res.fs_hz
     lift = max(res.lift_off_s) / max(counted, 1e-9)
     return CellResult(class_index, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
-
-
-def manoeuvre_road_m(settings: MatrixSettings, n: int, seed: int, row: int, speed_mps: float,
-                     salt: int) -> np.ndarray:
-    """Elevation (m) of ``n`` samples every ``settings.ds_m`` under a lateral or longitudinal
-    cell's manoeuvre: ISO 8608 class ``settings.road_class`` (zeros for a smooth road), its
-    seed from the cell, the road seed and the kind's ``salt``."""
-    if settings.road_class is None:
-        return np.zeros(n)
-    road_seed = seed * 1000 + row * 37 + round(speed_mps) + salt
-    return fft_road_m(n, settings.ds_m, gd_n0_m3(iso_class_index(settings.road_class)),
-                      seed=road_seed)
-
-
-def manoeuvre_cell(columns: Mapping[str, np.ndarray], lift_off_s: float, fs_hz: float,
-                   loads: Mapping[str, str], window: np.ndarray, after: np.ndarray, row: int,
-                   speed_mps: float, seed: int, settings: MatrixSettings,
-                   per_second: bool = False) -> CellResult:
-    """A lateral or longitudinal cell's result from its ride's load columns: per matrix load
-    (``loads`` maps it to its column) the damage over the samples of ``window`` (the
-    manoeuvre; ``per_second``: of each whole second of it) and the largest value over
-    ``after`` (the manoeuvre's start to the ride's end); the share of ``after`` with a
-    tyre off the road."""
-    per = round(fs_hz)
-    out_d: dict[str, list[float]] = {}
-    out_max: dict[str, float] = {}
-    for load, column in loads.items():
-        x = columns[column]
-        if per_second:
-            w = x[window]
-            out_d[load] = [damage(w[k * per:(k + 1) * per], beta=settings.beta).damage
-                           for k in range(w.size // per)]
-        else:
-            out_d[load] = [damage(x[window], beta=settings.beta).damage]
-        out_max[load] = float(np.max(np.abs(x[after])))
-    lift = lift_off_s / max(float(np.sum(after)) / fs_hz, 1e-9)
-    return CellResult(row, float(speed_mps), seed, out_d, out_max, min(lift, 1.0))
 
 
 def cell_key(model: LoadModel, settings: MatrixSettings, class_index: int, speed_mps: float,
