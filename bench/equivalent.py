@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import time
 
+import _testsupport  # noqa: F401  (puts tests/support, the test-only oracles, on sys.path)
 import numpy as np
+from testsupport.equivalent_enumeration import enumerate_selection
 
-from replay.equivalent import enumerate_selection, segment_damage, select_equivalent
+from replay.equivalent import segment_damage, select_equivalent
 
 
 def correlated(rng: np.random.Generator, h: int, n: int) -> np.ndarray:
@@ -62,13 +64,14 @@ def short_track() -> None:
     import tempfile
     from pathlib import Path
 
+    from testsupport.synthetic_profiles import synthetic_profile
+
     from replay.crg import read_crg
     from replay.loads import LoadModel, simulate_loads
     from replay.opencrg import ridden_profile_m
     from replay.riders import builtin_rider
     from replay.run import TrackOptions, write_track
     from replay.short_run import write_short_track
-    from replay.synthetic import synthetic_profile
     from replay.track import track_from_profile
 
     model = LoadModel.default()

@@ -7,7 +7,7 @@ loads):
 - the time of drawing the population, scoring every customer for the four
   loads (Eq. 4.2) and the report with percentile bootstrap intervals
   (B = 2,000 replicates at P50, P95 and P99 per load), best of 3;
-- a naive per-customer Python loop (:mod:`fleet.population._reference`: one
+- a naive per-customer Python loop (:mod:`testsupport.population_reference`: one
   customer's histograms and scores with loops and ``math.erf``) timed on a
   subset in the same run, scaled to 100,000 customers, and the ratio; the
   two agree to rounding on that subset (printed);
@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 import tracemalloc
 
+import _testsupport  # noqa: F401  (puts tests/support, the test-only oracles, on sys.path)
 import numpy as np
 from _timing import best_of
 
@@ -36,7 +37,8 @@ N_RESAMPLE = 50
 
 
 def main() -> None:
-    from fleet.population._reference import customer_scores
+    from testsupport.population_reference import customer_scores
+
     from fleet.population.bootstrap import bootstrap_ordinals, resample_ordinals
     from fleet.population.personas import load_personas
     from fleet.population.report import build_report

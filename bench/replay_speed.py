@@ -20,10 +20,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import _testsupport  # noqa: F401  (puts tests/support, the test-only oracles, on sys.path)
+from testsupport.synthetic_profiles import synthetic_profile
+
 from onboard.customer_profile import write_customer_profile
 from replay.riders import BUILTIN_RIDERS
 from replay.speed import speed_profile
-from replay.synthetic import synthetic_profile
 from replay.track import track_from_profile
 
 

@@ -22,7 +22,6 @@ imports only those above it in this list:
   the exports of docs/architecture.md §4.12.
 - :mod:`replay.plots` (matplotlib, optional), :mod:`replay.progress`.
 - :mod:`replay.run`: ``replay track`` writing all files at once or none.
-- :mod:`replay.synthetic`: synthetic customer profiles for tests and benchmarks.
 - :mod:`replay.loads`: the built-in reduced load model, damage-score matrices
   and their check against measured damage (Table 4.9).
 - :mod:`replay.equivalent`: damage-equivalent segment selection (Chapter 3);

@@ -51,7 +51,6 @@ Imports numpy, scipy and :mod:`replay.errors`.
 from __future__ import annotations
 
 import csv
-import itertools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -70,7 +69,6 @@ __all__ = [
     "EquivalentSelection",
     "EquivalentTrackError",
     "count_pieces",
-    "enumerate_selection",
     "read_damage_table",
     "segment_damage",
     "segment_follows",
@@ -386,32 +384,6 @@ def select_equivalent(damage: np.ndarray, p: float | Sequence[float] | np.ndarra
         d_res=d_res, d_tot=d_tot, share=d_res / d_tot, d_comp=float(d_res.sum()),
         optimal=optimal, gap=gap, solve_s=time.perf_counter() - t0,
     )
-
-
-def enumerate_selection(damage: np.ndarray, p: float | Sequence[float] | np.ndarray,
-                        max_segments: int = 20) -> tuple[tuple[int, ...], float]:
-    """The thesis' algorithm: try combinations by size, keep the highest d_comp.
-
-    Exponential; a test oracle for small tables (``H <= max_segments``).
-    Returns ``(selected, d_comp)``.
-    """
-    d = _check_damage(damage)
-    h, n_loads = d.shape
-    if h > max_segments:
-        raise EquivalentTrackError(
-            f"enumeration of {h} segments is too slow; use select_equivalent")
-    target = _shares(p, n_loads) * d.sum(axis=0)
-    comp = d.sum(axis=1)
-    for k in range(1, h + 1):
-        best: tuple[int, ...] | None = None
-        best_comp = -np.inf
-        for combo in itertools.combinations(range(h), k):
-            idx = list(combo)
-            if np.all(d[idx].sum(axis=0) >= target) and comp[idx].sum() > best_comp:
-                best, best_comp = combo, float(comp[idx].sum())
-        if best is not None:
-            return best, best_comp
-    raise EquivalentTrackError("no selection reaches the target (cannot happen for p <= 1)")
 
 
 def segment_follows(keys: Sequence[Mapping[str, object]]) -> np.ndarray:

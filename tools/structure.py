@@ -56,16 +56,15 @@ from typing import Any
 #: Directories at the root that are never production packages.
 NOT_PACKAGES = frozenset({"tests", "bench", "tools", "docs", "build", "dist"})
 
-#: Test helpers and test-only oracles that production code must not import
-#: (issue 19). ``module`` or ``module:object``. ``onboard.testing`` is in fact
-#: the ride simulator that production uses; it is listed because its name says
-#: test helper, and the list will shrink as the modules move.
+#: Test helpers that production code must not import (issue 19). ``module`` or
+#: ``module:object``. The test-only oracles live outside the packages
+#: (``tests/support/testsupport``), where production code cannot import them.
+#: ``onboard.testing`` is in fact the ride simulator that production uses; it is
+#: listed because its name says test helper, and the list will shrink as the
+#: modules move.
 TEST_HELPERS = (
     "fleet.testing",
     "onboard.testing",
-    "replay.synthetic",
-    "fleet.population._reference",
-    "replay.equivalent:enumerate_selection",
 )
 
 #: Which top-level packages each top-level package may import

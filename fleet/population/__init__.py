@@ -4,8 +4,9 @@ Layers, each importing only those above it:
 
 - :mod:`.personas` reads persona files (distributions per customer type);
 - :mod:`.sampling` draws N customers with one seed and gives their expected
-  histograms n_ij (pure numpy); :mod:`._reference` is its per-customer
-  specification in plain Python (tests and benchmark only);
+  histograms n_ij (pure numpy); its per-customer specification in plain
+  Python is test support outside the package
+  (``tests/support/testsupport/population_reference.py``);
 - :mod:`.scores` scores them with damage matrices (Eq. 4.2, 5.6) in chunks;
 - :mod:`.bootstrap` gives nearest-rank percentiles with bootstrap intervals;
 - :mod:`.inputs` reads matrices (files or the fleet database) and the real

@@ -20,6 +20,7 @@ import pytest
 import uvicorn
 from fastapi import FastAPI, Header, HTTPException
 from fastapi.testclient import TestClient
+from testsupport.synthetic_profiles import synthetic_profile
 
 from motoprofile.cli import main
 from onboard.customer_profile import to_json_dict, write_customer_profile
@@ -31,7 +32,6 @@ from replay.fleet_client import (
     parse_load_at,
     read_token,
 )
-from replay.synthetic import synthetic_profile
 
 _TOKEN = "analyst-secret"
 _PROFILE = synthetic_profile(3.0, seed=5, log_km=1.5, vehicle_id="bike-42")

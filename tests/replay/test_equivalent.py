@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from testsupport.equivalent_enumeration import enumerate_selection
 
-from replay.equivalent import EquivalentTrackError, enumerate_selection, select_equivalent
+from replay.equivalent import EquivalentTrackError, select_equivalent
 
 
 def test_single_load_hand_example() -> None:

@@ -138,9 +138,10 @@ def test_selection_by_written_road(tmp_path: Path, capsys, length_km: float,
     # The user's chain: replay track -> replay simulate -> replay equivalent
     # -o short.crg --json, at several sizes and seeds, riders in turn.
     pycrg = pytest.importorskip("pycrg", reason="pycrg (test-only) checks the written CRG")
+    from testsupport.synthetic_profiles import synthetic_profile
+
     from replay.riders import builtin_rider
     from replay.run import TrackOptions, write_track
-    from replay.synthetic import synthetic_profile
     from replay.track import track_from_profile
 
     rider = builtin_rider(("beginner", "advanced", "expert")[seed % 3])
@@ -239,9 +240,10 @@ def test_a_promise_the_written_road_misses_is_repaired(tmp_path: Path, capsys) -
     # hard braking, so the first short road keeps only 0.59 of fx_rear_n and
     # 0.82 of fs_front_n (p = 0.9). With --repair the selection is made again
     # with those loads' p raised, until the written road keeps every promise.
+    from testsupport.synthetic_profiles import synthetic_profile
+
     from replay.riders import builtin_rider
     from replay.run import TrackOptions, write_track
-    from replay.synthetic import synthetic_profile
     from replay.track import track_from_profile
 
     rider = builtin_rider("expert")

@@ -8,13 +8,13 @@ from datetime import UTC, datetime
 
 import numpy as np
 import pytest
+from testsupport.synthetic_profiles import synthetic_profile
 
 from onboard.classified_log import LogHistograms, SecondRecord
 from onboard.curves import Curve
 from onboard.customer_profile import CustomerProfile, LogSummary
 from onboard.histograms import HistogramTable
 from replay.errors import TrackInputError
-from replay.synthetic import synthetic_profile
 from replay.track import track_from_profile
 
 _HIST = LogHistograms(HistogramTable.total([], "vertical"), HistogramTable.total([], "lateral"))

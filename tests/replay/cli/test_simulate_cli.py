@@ -70,9 +70,10 @@ def test_every_replay_track_output_simulates(tmp_path: Path, capsys, length_km: 
     # track' ends each speed profile near the road's end; 'replay simulate'
     # must ride every one of them (on main the 8 km seed-0 advanced profile
     # was refused: the CSV's s_m and the integrated speed differ by 3 cm).
+    from testsupport.synthetic_profiles import synthetic_profile
+
     from replay.riders import builtin_rider
     from replay.run import TrackOptions, write_track
-    from replay.synthetic import synthetic_profile
     from replay.track import track_from_profile
 
     track = track_from_profile(synthetic_profile(length_km, seed=seed, log_km=1.5))

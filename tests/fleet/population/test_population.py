@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from scipy.special import ndtr
 from scipy.stats import binom
+from testsupport.population_reference import customer_histograms, customer_scores
 
 from fleet.errors import FleetConfigError
-from fleet.population._reference import customer_histograms, customer_scores
 from fleet.population.bootstrap import bootstrap_ordinals, quantile_interval, resample_ordinals
 from fleet.population.personas import load_personas, parse_personas
 from fleet.population.report import build_report, report_json
@@ -36,10 +36,10 @@ from fleet.services.ranking import nearest_rank
 from onboard.damage_matrix import DamageMatrix, damage_scores
 from onboard.histograms import SPEED_BINS_MPS, lateral_row_index, lateral_valid_cells
 
-from ..onboard.test_damage_matrix import TABLE_4_6, lateral_values
+from ...onboard.test_damage_matrix import TABLE_4_6, lateral_values
 
 Z_95 = 1.6448536269514722  # standard normal 0.95 quantile
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def table_4_6() -> DamageMatrix:

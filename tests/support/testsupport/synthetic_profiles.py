@@ -1,4 +1,4 @@
-"""Synthetic customer profiles with a known answer, for tests, benchmarks and demos.
+"""Synthetic customer profiles with a known answer, for tests and benchmarks.
 
 :func:`synthetic_profile` makes a ``motoprofile.customer-profile/1`` of
 logs of ``log_km`` kilometres each: per-second records whose speed wanders
@@ -7,6 +7,7 @@ A, D and E), and curves every 100-800 m, 40-300 m long, with maximum
 curvature 0.004-0.06 1/m and a mean between 0.55 and 0.95 of it. Nothing is
 measured: the numbers are only plausible, and reproducible from ``seed``.
 
+Test support, not shipped in the wheel (it was ``replay.synthetic``).
 Imports numpy, the standard library and :mod:`onboard` (profile schema).
 """
 

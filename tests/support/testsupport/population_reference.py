@@ -8,8 +8,9 @@ sampler equal to this; ``bench/population.py`` times it as the naive
 baseline. It is slow (about a millisecond per customer) and not used
 otherwise.
 
-Imports the standard library, :mod:`onboard.histograms` and (for types)
-:mod:`fleet.population`.
+Test support, not shipped in the wheel (it was
+``fleet.population._reference``). Imports the standard library,
+:mod:`onboard` and (for types) :mod:`fleet.population`.
 """
 
 from __future__ import annotations
