@@ -1,5 +1,5 @@
 # Sourced by .ci/run: Debian's chromium for the dashboard's browser test
-# (tests/fleet/test_dashboard_browser.py drives it with Playwright; it never
+# (tests/fleet/dashboard/test_dashboard_browser.py drives it with Playwright; it never
 # downloads a browser of its own). Installs the packages only when
 # /usr/bin/chromium is missing, so a second run changes nothing. Exports
 # MOTOPROFILE_CHROMIUM (the binary) and MOTOPROFILE_ARTIFACTS (where the test

@@ -36,7 +36,7 @@ def example_log() -> dict[str, Any]:
     """A small valid classified log for the OpenAPI document.
 
     Shipped as ``fleet/data/example-log.json`` (production code runs no test
-    helper; ``tests/fleet/test_docs.py`` checks that the file is a log the
+    helper; ``tests/fleet/test_ops.py`` checks that the file is a log the
     service accepts and still what ``fleet.testing.make_log`` builds).
     """
     import json

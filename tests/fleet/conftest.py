@@ -6,6 +6,13 @@ emptied between tests), on the server named by MOTOPROFILE_TEST_POSTGRES_URL
 (.ci/setup.d/20-postgresql.sh starts one and sets it). Without that variable
 the PostgreSQL cases skip and say so. The app under test gets the database
 through ``app.dependency_overrides``; its configured URL points nowhere.
+
+The tests mirror ``fleet/`` (``api/``, ``cli/``, ``dashboard/``, ``db/``,
+``population/``, ``services/``; ``test_cells.py`` for ``fleet/cells.py``);
+the cross-cutting ones stay here: load, hostile uploads, fuzzing,
+Schemathesis, slow clients and the service's operations (``test_ops.py``).
+These fixtures serve them all; helpers that a test module imports come from
+here as ``from ..conftest import ...`` (``--import-mode=importlib``).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ from onboard.classified_log import to_json_dict
 from onboard.damage_matrix import DamageMatrix
 from onboard.damage_matrix import to_json_dict as matrix_json
 
-from .test_api_logs import body
+from .api.test_logs import body
 
 Doc = dict[str, Any]
 MATRIX = matrix_json(DamageMatrix.from_array("fz_front_n", "vertical", np.ones((8, 12)),

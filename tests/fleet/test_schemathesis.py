@@ -35,8 +35,8 @@ from fleet.settings import Settings  # noqa: E402
 from fleet.testing import make_log  # noqa: E402
 from onboard.damage_matrix import DamageMatrix, to_json_dict  # noqa: E402
 
+from .api.test_logs import body  # noqa: E402
 from .conftest import module_database  # noqa: E402
-from .test_api_logs import body  # noqa: E402
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])

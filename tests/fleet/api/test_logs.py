@@ -11,7 +11,7 @@ from fleet.testing import make_log
 from onboard.classified_log import to_json_dict
 from onboard.histograms import HistogramTable
 
-from .conftest import make_client
+from ..conftest import make_client
 
 
 def body(log) -> bytes:

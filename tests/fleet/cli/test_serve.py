@@ -14,7 +14,7 @@ import pytest
 from fleet.errors import FleetConfigError
 from fleet.server import check_port_free
 
-from .test_load import _free_port, _start_server
+from ..test_load import _free_port, _start_server
 
 pytestmark = pytest.mark.slow
 

@@ -22,7 +22,7 @@ from fleet.api.docs import ASSETS, CONTENT_SECURITY_POLICY
 from fleet.settings import Settings
 from fleet.testing import serve_sqlite
 
-from .conftest import make_client
+from ..conftest import make_client
 
 CHROMIUM = os.environ.get("MOTOPROFILE_CHROMIUM", "/usr/bin/chromium")
 

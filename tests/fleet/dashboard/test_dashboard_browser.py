@@ -36,7 +36,7 @@ from onboard.classified_log import to_json_dict
 from onboard.damage_matrix import DamageMatrix
 from onboard.damage_matrix import to_json_dict as matrix_json
 
-from ..onboard.test_damage_matrix import TABLE_4_6, lateral_values
+from ...onboard.test_damage_matrix import TABLE_4_6, lateral_values
 
 CHROMIUM = os.environ.get("MOTOPROFILE_CHROMIUM", "/usr/bin/chromium")
 BIKES = [f"bike-{k:02d}" for k in range(1, 6)]

@@ -17,7 +17,7 @@ from fleet.db.migrate import current_revision, head_revision, upgrade
 from fleet.services.matrices import get_matrix, list_matrices, put_matrix
 from onboard.damage_matrix import DamageMatrix, to_json_dict
 
-from .conftest import PG_ENV, _pg_admin_connect
+from ..conftest import PG_ENV, _pg_admin_connect
 
 
 @pytest.fixture

@@ -51,7 +51,7 @@ def test_a_sqlite_write_session_holds_the_process_lock(tmp_path: Path) -> None:
 def _kill_pool_connections(db: Database) -> None:
     """What a server restart does to the pool: every connection to the database dies
     (killed from a connection outside the pool)."""
-    from .conftest import _pg_admin_connect
+    from ..conftest import _pg_admin_connect
 
     with _pg_admin_connect(db.url.render_as_string(hide_password=False)) as conn:
         conn.execute("SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
@@ -70,7 +70,7 @@ def test_postgres_connections_that_died_are_replaced_without_an_error(request) -
     from fleet.testing import make_log
     from onboard.classified_log import to_json_dict
 
-    from .conftest import make_database
+    from ..conftest import make_database
 
     db = make_database("postgresql", Path("."), request)
     token = create_token(db, "admin").token

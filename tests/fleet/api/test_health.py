@@ -29,7 +29,7 @@ from fleet.settings import Settings
 from fleet.testing import make_log
 from onboard.classified_log import to_json_dict
 
-from .conftest import _pg_admin_connect, make_client, make_database
+from ..conftest import _pg_admin_connect, make_client, make_database
 
 
 def _post(client, token: str, index: int, n_seconds: int = 600):

@@ -2,7 +2,7 @@
 
 Real-fleet reference values are computed by hand from Eq. 4.2 with thesis
 Table 4.6 (tests/onboard/test_damage_matrix.py) on logs whose histograms are
-exactly the given counts (tests/fleet/test_ranking.py ``log_from_counts``).
+exactly the given counts (tests/fleet/api/test_ranking.py ``log_from_counts``).
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from fleet.settings import Settings
 from motoprofile.cli import main
 from onboard.damage_matrix import DamageMatrix, write_damage_matrix
 
-from ..onboard.test_damage_matrix import TABLE_4_6, lateral_values
-from .test_api_logs import body
-from .test_ranking import log_from_counts
+from ...onboard.test_damage_matrix import TABLE_4_6, lateral_values
+from ..api.test_logs import body
+from ..api.test_ranking import log_from_counts
 
 N = 3000
 
@@ -130,7 +130,7 @@ def test_user_errors_exit_2_with_a_clear_message(matrices: Path, tmp_path: Path,
         return capsys.readouterr().err
 
     bad = tmp_path / "bad.toml"
-    bad.write_text((Path(__file__).parents[2] / "fleet/data/personas.toml").read_text()
+    bad.write_text((Path(__file__).parents[3] / "fleet/data/personas.toml").read_text()
                    .replace("pace_sigma = 0.08", "pace_sgima = 0.08", 1))
     assert f"{bad}: persona.commuter.speed.pace_sgima: unknown key" in err("--personas", str(bad))
     assert "no damage matrix for load(s) nope" in err("--load", "nope")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fleet.testing import make_log
 from onboard.customer_profile import profile_from_logs, to_json_dict
 
-from .test_api_logs import post
+from .test_logs import post
 
 
 def test_list_pages_and_detail(client, tokens) -> None:

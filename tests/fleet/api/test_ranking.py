@@ -25,8 +25,8 @@ from onboard.damage_matrix import DamageMatrix, damage_scores
 from onboard.damage_matrix import to_json_dict as matrix_json
 from onboard.histograms import LATERAL_ROWS_1PM, ROAD_CLASSES, SPEED_BINS_MPS
 
-from ..onboard.test_damage_matrix import TABLE_4_6, TABLE_4_8, lateral_values
-from .test_api_logs import post
+from ...onboard.test_damage_matrix import TABLE_4_6, TABLE_4_8, lateral_values
+from .test_logs import post
 
 
 def log_from_counts(vehicle_id: str, counts: list[list[int]], index: int = 0,
@@ -216,7 +216,7 @@ def test_cached_scores_follow_new_logs_and_matrix_versions(client, tokens, datab
 def test_warm_cache_scores_everyone_before_the_first_ranking(tokens, database) -> None:
     from fleet.services.ranking import ScoreCache, warm_cache
 
-    from .conftest import make_client
+    from ..conftest import make_client
 
     n = [[0] * 12 for _ in range(8)]
     n[1][1] = 10

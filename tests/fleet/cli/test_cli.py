@@ -24,8 +24,8 @@ from onboard.damage_matrix import (
     write_damage_matrix,
 )
 
-from .conftest import make_client
-from .test_api_logs import body
+from ..api.test_logs import body
+from ..conftest import make_client
 
 
 @pytest.fixture(autouse=True)

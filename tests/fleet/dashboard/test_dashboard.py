@@ -17,7 +17,7 @@ from fleet.dashboard import CONTENT_SECURITY_POLICY, read_static, static_names
 from fleet.errors import NotFound
 from fleet.testing import make_log
 
-from .test_api_logs import post
+from ..api.test_logs import post
 
 TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
          ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml"}

@@ -25,9 +25,9 @@ from onboard.classified_log import unmeasured_longitudinal
 from onboard.damage_matrix import DamageMatrix, damage_scores
 from onboard.damage_matrix import to_json_dict as matrix_json
 
-from .test_api_logs import body, post
+from ..api.test_logs import body, post
+from ..db.test_migrations import empty_database  # noqa: F401 - a fixture
 from .test_erasure import ADMIN, aggregate, reference
-from .test_migrations import empty_database  # noqa: F401 - a fixture
 
 FX = DamageMatrix.from_array("fx_front_n", "longitudinal",
                              np.linspace(1.0, 2.0, 132).reshape(11, 12), source="test")

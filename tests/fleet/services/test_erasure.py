@@ -39,9 +39,9 @@ from onboard.classified_log import ClassifiedLog, to_json_dict
 from onboard.damage_matrix import DamageMatrix
 from onboard.damage_matrix import to_json_dict as matrix_json
 
-from ..onboard.test_damage_matrix import TABLE_4_6
-from .conftest import make_client, make_database
-from .test_api_logs import body, post
+from ...onboard.test_damage_matrix import TABLE_4_6
+from ..api.test_logs import body, post
+from ..conftest import make_client, make_database
 
 ADMIN = Principal(0, "admin", None)
 MATRIX = DamageMatrix.from_array("fz_front_n", "vertical", TABLE_4_6, source="thesis Table 4.6")
@@ -295,7 +295,7 @@ def test_every_worker_of_fleet_serve_ranks_without_erased_data(backend, tmp_path
     import os
     import signal
 
-    from .test_load import _free_port, _start_server
+    from ..test_load import _free_port, _start_server
 
     db = make_database(backend, tmp_path, request)
     token = create_token(db, "admin").token
