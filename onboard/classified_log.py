@@ -80,7 +80,7 @@ Every sum of such values is finite, and a customer's totals over any number
 of logs stay far from overflow.
 
 Imports the standard library, numpy, :mod:`onboard.errors`,
-:mod:`onboard.curves` and :mod:`onboard.histograms`.
+:mod:`onboard.fileio`, :mod:`onboard.curves` and :mod:`onboard.histograms`.
 """
 
 from __future__ import annotations
@@ -103,6 +103,7 @@ import numpy as np
 from onboard import __version__
 from onboard.curves import Curve
 from onboard.errors import InputError, SchemaError
+from onboard.fileio import FileErrors, read_bytes
 from onboard.histograms import (
     ROAD_CLASSES,
     STANDSTILL_MPS,
@@ -559,12 +560,7 @@ def read_classified_log(path: str | Path) -> ClassifiedLog:
     naming the file; a missing or unreadable file raises :class:`InputError`.
     """
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc})") from None
+    raw = read_bytes(p, FileErrors(InputError))
     try:
         d = loads_checked(raw, lambda b: json.loads(b.decode("utf-8"),
                                                     parse_constant=_reject_constant))

@@ -5,7 +5,7 @@ series (decoded signals, load time functions). It keeps reading apart from
 processing: it returns float64 arrays by column name and leaves physical
 checks (units, monotonic time) to :mod:`onboard.signals`.
 
-Imports only numpy and :mod:`onboard.errors`.
+Imports only numpy, :mod:`onboard.errors` and :mod:`onboard.fileio`.
 """
 
 from __future__ import annotations
@@ -18,8 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from onboard.errors import InputError, excerpt
+from onboard.fileio import FileErrors, read_text
 
 __all__ = ["read_csv_columns", "write_csv_columns"]
+
+_CSV_FILE = FileErrors(InputError, unreadable="cannot read as a text CSV")
 
 
 def read_csv_columns(
@@ -58,12 +61,7 @@ def read_csv_columns(
     p = Path(path)
     if p.exists() and not p.is_file():
         raise InputError(f"{p}: not a regular file (a folder, device or pipe); give a CSV file")
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read as a text CSV ({exc})") from None
+    text = read_text(p, _CSV_FILE, encoding="utf-8-sig")
     required = list(required)
     if only is not None:
         only = list(only)

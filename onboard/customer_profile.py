@@ -52,6 +52,7 @@ from onboard.classified_log import (
 )
 from onboard.curves import Curve
 from onboard.errors import InputError, SchemaError
+from onboard.fileio import FileErrors, read_json
 from onboard.histograms import HistogramTable, validate_histogram_json
 
 __all__ = [
@@ -208,11 +209,9 @@ def write_customer_profile(path: str | Path, profile: CustomerProfile) -> None:
 
 def read_customer_profile(path: str | Path) -> CustomerProfile:
     """Read a profile; a missing, truncated or foreign file gives a clear error."""
-    p = Path(path)
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise SchemaError(f"{p}: not a JSON document ({exc}); truncated?") from None
-    return from_json_dict(d)
+    return from_json_dict(read_json(path, _PROFILE_FILE))
+
+
+#: A missing file is an input error, bytes that are no JSON document a schema error.
+_PROFILE_FILE = FileErrors(InputError, invalid=SchemaError, invalid_message="not a JSON document",
+                           invalid_hint="truncated?", undecodable_is_invalid=True)

@@ -33,8 +33,8 @@ matrix), and the seconds each customer spent
 in null cells, reported as uncovered exposure rather than counted as zero
 damage.
 
-Imports numpy, the standard library, :mod:`onboard.errors` and
-:mod:`onboard.histograms`.
+Imports numpy, the standard library, :mod:`onboard.errors`,
+:mod:`onboard.fileio` and :mod:`onboard.histograms`.
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from onboard.errors import InputError, SchemaError
+from onboard.fileio import FileErrors, read_json
 from onboard.histograms import (
     LATERAL_ROWS_1PM,
     LONGITUDINAL_ROWS_MPS2,
@@ -334,16 +335,7 @@ def read_damage_matrix(path: str | Path) -> DamageMatrix:
     """Read and validate a matrix file; :class:`SchemaError` for bad content,
     :class:`InputError` for a missing file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read ({exc})") from None
-    try:
-        d = json.loads(text, parse_constant=_reject_constant)
-    except ValueError as exc:
-        raise SchemaError(f"{p}: not a JSON document ({exc}); is it a damage matrix?") from None
+    d = read_json(p, _MATRIX_FILE, parse_constant=_reject_constant)
     try:
         return from_json_dict(d)
     except SchemaError as exc:
@@ -352,3 +344,7 @@ def read_damage_matrix(path: str | Path) -> DamageMatrix:
 
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not valid JSON; write null for a cell without a value")
+
+
+_MATRIX_FILE = FileErrors(InputError, invalid=SchemaError, invalid_message="not a JSON document",
+                          invalid_hint="is it a damage matrix?")

@@ -26,7 +26,7 @@ enter it only when they are set, so a vehicle file that does not use them
 keeps the fingerprint it always had.
 
 Imports only numpy, the standard library and :mod:`onboard` modules
-``errors`` and ``dampers``.
+``errors``, ``fileio`` and ``dampers``.
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ import numpy as np
 
 from onboard.dampers import DamperCurve, damper_curve_from_table
 from onboard.errors import ConfigError
+from onboard.fileio import FileErrors, read_toml
 
 __all__ = [
     "Vehicle",
@@ -240,18 +241,18 @@ def vehicle_from_dict(table: dict[str, object], source: str = "vehicle",
 
 
 
+#: How :func:`load_vehicle` reports a file it cannot use (:mod:`onboard.fileio`).
+_VEHICLE_FILE = FileErrors(ConfigError, "vehicle file", invalid_message="not a valid TOML file",
+                          undecodable_is_invalid=True)
+
+
 def load_vehicle(path: str | Path) -> Vehicle:
     """Read a vehicle TOML file, with its damper tables if any.
 
     The file is described in docs/architecture.md §4.5 "Vehicle file".
     """
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: no such vehicle file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{p}: not a valid TOML file ({exc})") from None
+    data = read_toml(p, _VEHICLE_FILE)
     table = data.get("vehicle")
     if not isinstance(table, dict):
         raise ConfigError(f"{p}: no [vehicle] table; see the default vehicle for the keys")

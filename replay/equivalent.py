@@ -45,7 +45,7 @@ join, so ``d_comp`` still breaks ties. On the demo's off-road track (516
 segments of 15 m) this keeps the selected length within 1 % and halves the
 pieces (51 -> 26), so the written road is 2-3 % shorter.
 
-Imports numpy, scipy and :mod:`replay.errors`.
+Imports numpy, scipy, :mod:`onboard.fileio` and :mod:`replay.errors`.
 """
 
 from __future__ import annotations
@@ -62,6 +62,7 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import csc_array, diags, hstack, identity
 
+from onboard.fileio import FileErrors, read_text
 from replay.errors import EquivalentTrackError
 
 __all__ = [
@@ -141,12 +142,8 @@ def read_damage_table(path: str | Path) -> DamageTable:
     a non-negative number. Errors name the line and column.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise EquivalentTrackError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise EquivalentTrackError(f"{p}: cannot read as a text CSV ({exc})") from None
+    text = read_text(p, FileErrors(EquivalentTrackError, unreadable="cannot read as a text CSV"),
+                     encoding="utf-8-sig")
     rows = list(csv.reader(text.splitlines()))
     if not rows:
         raise EquivalentTrackError(

@@ -22,21 +22,21 @@ DBC has), so a map that does not fit is refused at start, not discovered as
 an empty ride. The shipped demo DBC and its map are :data:`DEMO_DBC` and
 :data:`DEMO_SIGNAL_MAP`.
 
-Imports the standard library, cantools, :mod:`onboard.errors` and
-:mod:`onboard.resample` (the quantity names).
+Imports the standard library, cantools, :mod:`onboard.errors`, :mod:`onboard.fileio`
+and :mod:`onboard.resample` (the quantity names).
 """
 
 from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Generic, Protocol, TypeVar
 
 from onboard.errors import ConfigError, InputError, excerpt
+from onboard.fileio import FileErrors, read_toml
 from onboard.resample import CANONICAL, OPTIONAL
 
 __all__ = [
@@ -173,13 +173,10 @@ def check_quantity_tables(path: Path, tables: dict[str, Any]) -> None:
 def load_signal_map(path: str | Path, db: Any | None = None) -> SignalMap:
     """Read a signal map; with ``db`` also check it against the DBC (:func:`check_signal_map`)."""
     p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such signal map; give --signals with a TOML map "
-                         f"(see {DEMO_SIGNAL_MAP} for the shape)") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    doc = read_toml(p, FileErrors(
+        InputError, "signal map", hint=f"give --signals with a TOML map (see {DEMO_SIGNAL_MAP} "
+        "for the shape)", invalid=ConfigError, invalid_message="not valid TOML",
+        undecodable_is_invalid=True))
     schema = doc.get("schema", SIGNAL_MAP_SCHEMA)
     if schema != SIGNAL_MAP_SCHEMA:
         raise ConfigError(f"{p}: schema {schema!r} is not supported; this version reads "

@@ -38,7 +38,8 @@ Needs asammdf (the ``motoprofile[mf4]`` extra). A compressed file
 (``.mf4.gz`` ...) is inflated into memory, never to disk: asammdf seeks.
 
 Imports the standard library, numpy, asammdf (when reading),
-:mod:`onboard.compression`, :mod:`onboard.errors` and :mod:`onboard.can.dbc`.
+:mod:`onboard.compression`, :mod:`onboard.errors`, :mod:`onboard.fileio` and
+:mod:`onboard.can.dbc`.
 """
 
 from __future__ import annotations
@@ -49,7 +50,6 @@ import gc
 import io
 import math
 import sys
-import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,6 +60,7 @@ import numpy as np
 from onboard.can.dbc import SIGNAL_MAP_SCHEMA, QuantityMap, check_quantity_tables
 from onboard.compression import open_binary, split_suffix
 from onboard.errors import ConfigError, InputError, SignalError, excerpt
+from onboard.fileio import FileErrors, read_toml
 from onboard.resample import CANONICAL, OPTIONAL
 
 __all__ = [
@@ -120,13 +121,13 @@ class ChannelMap(QuantityMap[ChannelRef]):
     ignition: None = None
 
 
+#: A missing map is an input error, one that is no TOML document a configuration error.
+_MAP_FILE = FileErrors(InputError, "signal map", invalid=ConfigError,
+                       invalid_message="not valid TOML", undecodable_is_invalid=True)
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such signal map") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    return read_toml(path, _MAP_FILE)
 
 
 def is_channel_map(path: str | Path) -> bool:

@@ -38,7 +38,8 @@ pure-Python twin (``_reference.py``) that gives identical results where no
 compiler was available; :data:`KERNEL` says which one runs.
 
 Layering: this package is part of ``onboard`` (the base layer) and imports
-only numpy and :mod:`onboard.errors`; ``fleet`` and ``replay`` build on it.
+only numpy, :mod:`onboard.errors` and :mod:`onboard.fileio` (part files);
+``fleet`` and ``replay`` build on it.
 """
 
 from onboard.durability._kernel import KERNEL

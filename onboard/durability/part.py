@@ -27,13 +27,12 @@ and ``target`` km does ``D target / ride``: :func:`extrapolate_life`.
 
 The shipped :data:`EXAMPLE_PART` is illustrative, not a real part.
 
-Imports numpy, tomllib and the sibling modules only.
+Imports numpy, the sibling modules, :mod:`onboard.errors` and :mod:`onboard.fileio` only.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +41,7 @@ import numpy as np
 
 from onboard.durability.sn_curve import SNCurve
 from onboard.errors import ConfigError, InputError
+from onboard.fileio import FileErrors, read_toml
 
 __all__ = [
     "EXAMPLE_PART",
@@ -196,15 +196,10 @@ def load_part(path: str | Path) -> Part:
         Missing or unknown keys, a negative or zero slope or knee, ...
     """
     p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such part file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: not a TOML file ({exc})") from None
-    return parse_part(doc, str(p))
+    return parse_part(read_toml(p, _PART_FILE), str(p))
+
+
+_PART_FILE = FileErrors(InputError, "part file", invalid_message="not a TOML file")
 
 
 def ride_distance_m(t_s: np.ndarray, speed_mps: np.ndarray) -> float:
