@@ -109,10 +109,10 @@ def ride_customer(vehicle_id: str, legs: list[Any], seed: int, playback: Playbac
     from onboard.can.dbc import DEMO_DBC, DEMO_SIGNAL_MAP, load_dbc, load_signal_map
     from onboard.can.live import BusReader, open_bus
     from onboard.can.mcap_format import McapRecorder
+    from onboard.can.play import play_on_bus
     from onboard.can.runner import LiveRunner
     from onboard.can.session import RideSession
     from onboard.can.synth import ride_frames
-    from onboard.cli.simulate import play_on_bus
     from onboard.spool import Spool
     from onboard.testing import scenario_ride
     from onboard.vehicle import default_vehicle

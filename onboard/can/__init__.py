@@ -37,6 +37,8 @@ modules outside this package):
 - :mod:`~onboard.can.foxglove_view`: the live view over the Foxglove
   WebSocket protocol (``onboard run --foxglove``).
 - :mod:`~onboard.can.synth`: a simulated motorcycle's bus (``onboard simulate``).
+- :mod:`~onboard.can.play`: :func:`play_on_bus`, frames sent paced by their time
+  stamps (``onboard simulate --bus``, the demo's bikes).
 
 Nothing here imports :mod:`fleet` or :mod:`replay`; uploading logs from the
 spool is the fleet uploader's job.

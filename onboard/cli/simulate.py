@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from onboard.can.play import play_on_bus
 from onboard.cli._common import (
     add_bus_arguments,
     add_vehicle_argument,
@@ -169,49 +170,6 @@ def _write_log(tmp: Path, path: Path, batch: FrameBatch) -> None:
         writer.stop()
 
 
-def play_on_bus(spec: str, options: dict[str, Any], batch: FrameBatch,
-                speed_factor: float) -> int:
-    """Send frames paced by their time stamps / ``speed_factor``; returns frames sent."""
-    import can
-
-    from onboard.can.frames import messages_from_frames
-    from onboard.can.live import TRY_WITHOUT_HARDWARE, open_bus, parse_bus_spec
-
-    if not speed_factor > 0:
-        raise ConfigError("--speed-factor must be positive")
-    interface, channel = parse_bus_spec(spec)
-    if interface == "virtual":
-        options = {"preserve_timestamps": True, **options}
-    try:
-        bus = open_bus(spec, options)
-    except (OSError, can.CanError) as exc:
-        raise ConfigError(f"--bus {spec}: cannot open ({exc})") from None
-    sent = 0
-    try:
-        if interface == "virtual" and not _virtual_listener(channel):
-            raise ConfigError(
-                f"--bus {spec}: nobody in this process listens on it, and python-can's "
-                "virtual bus does not leave the process (onboard run in another shell "
-                f"hears nothing); to play to another process use {TRY_WITHOUT_HARDWARE} "
-                "here and in onboard run")
-        msgs = messages_from_frames(batch)
-        t_first = float(batch.t_s[0])
-        wall0 = time.perf_counter()
-        for m in msgs:
-            due = wall0 + (m.timestamp - t_first) / speed_factor
-            delay = due - time.perf_counter()
-            if delay > 0.002:
-                time.sleep(delay)
-            try:
-                bus.send(m)
-            except can.CanOperationError:
-                continue  # a full transmit queue drops the frame, as a real ECU would
-            sent += 1
-    finally:
-        bus.shutdown()
-    return sent
-
-
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse unwritable --out / --decoded-csv before simulating anything."""
     from onboard.outfiles import check_output
@@ -223,21 +181,6 @@ def _check_outputs(args: argparse.Namespace) -> None:
                               + " ".join(_LOG_SUFFIXES))
     if args.decoded_csv:
         check_output(args.decoded_csv, "--decoded-csv", [], [("--out", args.out)])
-
-
-def _virtual_listener(channel: str | None, wait_s: float = 2.0) -> bool:
-    """Whether another bus of this process is on virtual ``channel`` (waits a little
-    for a receiver thread that is still opening)."""
-    from can.interfaces import virtual
-
-    key: Any = channel  # python-can keys channels by whatever was given, None too
-    end = time.monotonic() + wait_s
-    while True:
-        if len(virtual.channels.get(key, [])) > 1:  # ours and at least one more
-            return True
-        if time.monotonic() >= end:
-            return False
-        time.sleep(0.02)
 
 
 def run(args: argparse.Namespace) -> int:
