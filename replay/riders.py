@@ -10,12 +10,10 @@ with the rider's threshold, so ``friction_g`` defaults to ``lateral_g``;
 ``brake_g`` cap the longitudinal acceleration and deceleration further
 (default: the circle alone, as in the thesis).
 
-Built-in riders, thesis Table 4.5 (speeds for classes A..E in m/s; the table
-ends at E, so F, G and H take the speed of E)::
-
-    beginner  g_th 0.36   36 28 17  8  5
-    advanced  g_th 0.68   48 39 23 14  8
-    expert    g_th 1.00   60 50 30 20 10
+Built-in riders: beginner, advanced and expert of thesis Table 4.5, whose
+numbers are :data:`onboard.rider_types.TABLE_4_5` (the one copy, shared with
+the fleet's population personas). The table ends at E, so F, G and H take the
+speed of E.
 
 Rider file (TOML), every key in SI or g as its name says::
 
@@ -30,7 +28,8 @@ Rider file (TOML), every key in SI or g as its name says::
     B = 42.0
     C = 25.0
 
-Imports the standard library, :mod:`onboard.iso8608` and :mod:`replay.errors`.
+Imports the standard library, :mod:`onboard.constants`, :mod:`onboard.iso8608`,
+:mod:`onboard.rider_types` and :mod:`replay.errors`.
 """
 
 from __future__ import annotations
@@ -44,6 +43,7 @@ from typing import Any
 
 from onboard.constants import G_MPS2
 from onboard.iso8608 import CLASSES
+from onboard.rider_types import TABLE_4_5, RiderType
 from replay.errors import RiderError
 
 __all__ = [
@@ -151,19 +151,15 @@ class Rider:
         return (self.friction_used_g if self.brake_g is None else self.brake_g) * G_MPS2
 
 
-def _table(name: str, g: float, speeds: tuple[float, ...]) -> Rider:
+def _table(row: RiderType) -> Rider:
+    speeds = row.max_speed_mps
     full = speeds + (speeds[-1],) * (len(CLASSES) - len(speeds))
-    return Rider(name, g, full, source="thesis Table 4.5 (F-H take the speed of E)")
+    return Rider(row.name, row.lateral_g, full,
+                 source="thesis Table 4.5 (F-H take the speed of E)")
 
 
-#: Thesis Table 4.5.
-BUILTIN_RIDERS: dict[str, Rider] = {
-    r.name: r for r in (
-        _table("beginner", 0.36, (36.0, 28.0, 17.0, 8.0, 5.0)),
-        _table("advanced", 0.68, (48.0, 39.0, 23.0, 14.0, 8.0)),
-        _table("expert", 1.00, (60.0, 50.0, 30.0, 20.0, 10.0)),
-    )
-}
+#: Thesis Table 4.5 (the numbers: :data:`onboard.rider_types.TABLE_4_5`).
+BUILTIN_RIDERS: dict[str, Rider] = {name: _table(row) for name, row in TABLE_4_5.items()}
 
 
 def builtin_rider(name: str) -> Rider:

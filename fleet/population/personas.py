@@ -27,9 +27,13 @@ class, normal in m/s (``sd_mps = 0``: always ``mean_mps``; ``mean_mps >=
 customer's speeds are multiplied by a lognormal factor with that standard
 deviation of its logarithm (median 1); absent or 0 = no pace scatter.
 
-``[persona.NAME.rider]`` (optional; thesis Table 4.5) ``lateral_g`` (g_th in
-g, 0 < g_th <= 1.5, default 1) and ``max_speed_mps`` (``{A = 36, ...}``, the
-rider's v(r) per class in m/s, >= 2.5; a class without one has no cap).
+``rider`` (optional; thesis Table 4.5) either names a rider type of the
+table, ``rider = "beginner"`` (``advanced``, ``expert``: its g_th and v(r)
+for A..E from :data:`onboard.rider_types.TABLE_4_5`, the one copy of those
+numbers; F..H, which the table leaves out, have no cap), or is a table
+``[persona.NAME.rider]`` with ``lateral_g`` (g_th in g, 0 < g_th <= 1.5,
+default 1) and ``max_speed_mps`` (``{A = 36, ...}``, the rider's v(r) per
+class in m/s, >= 2.5; a class without one has no cap).
 
 ``[persona.NAME.curves]`` (optional; absent = no curves) ``time_share`` (0..1,
 the part of the riding time spent in curves), ``concentration`` (optional,
@@ -41,7 +45,8 @@ A top-level ``schema = "motoprofile.population-personas/1"`` is optional; any
 other value, an unknown key or a bad value raises
 :class:`fleet.errors.FleetConfigError` naming the file and the key.
 
-Imports the standard library, :mod:`fleet.errors` and :mod:`onboard.histograms`.
+Imports the standard library, :mod:`fleet.errors`, :mod:`onboard.histograms` and
+:mod:`onboard.rider_types`.
 """
 
 from __future__ import annotations
@@ -56,6 +61,7 @@ from typing import Any
 
 from fleet.errors import FleetConfigError
 from onboard.histograms import ROAD_CLASSES, STANDSTILL_MPS
+from onboard.rider_types import TABLE_4_5
 
 __all__ = [
     "DEFAULT_PERSONAS",
@@ -185,6 +191,16 @@ def _concentration(t: _Table) -> float | None:
     return None if math.isinf(c) else c
 
 
+def _table_4_5_rider(source: str, key: str, name: str) -> tuple[float, dict[int, float]]:
+    """``g_th`` and the v(r) caps by class index of the Table 4.5 rider ``name``."""
+    row = TABLE_4_5.get(name.strip().lower())
+    if row is None:
+        raise _error(source, key, f"unknown rider {name!r}: use one of "
+                     f"{', '.join(TABLE_4_5)} (thesis Table 4.5) or a table "
+                     "{ lateral_g = ..., max_speed_mps = { A = ..., ... } }")
+    return row.lateral_g, {ROAD_CLASSES.index(k): v for k, v in row.speed_by_class_mps().items()}
+
+
 def _persona(source: str, name: str, value: Any) -> Persona:
     t = _Table(source, f"persona.{name}", value)
     t.only("description", "share", "distance", "classes", "speed", "rider", "curves")
@@ -225,9 +241,10 @@ def _persona(source: str, name: str, value: Any) -> Persona:
         raise _error(source, s.where, f"no speed for class(es) {', '.join(missing)}, which have "
                      f"a share; add e.g. {missing[0]} = {{ mean_mps = 20, sd_mps = 4 }}")
 
-    r = t.optional_table("rider")
     lateral_g, caps = 1.0, {}
-    if r is not None:
+    if isinstance(t.items.get("rider"), str):
+        lateral_g, caps = _table_4_5_rider(source, t.key("rider"), t.items.pop("rider"))
+    elif (r := t.optional_table("rider")) is not None:
         r.only("lateral_g", "max_speed_mps")
         lateral_g = r.number("lateral_g", 1.0, low=0.0, low_open=True, high=MAX_LATERAL_G,
                              what="g_th in g, thesis Table 4.5")
