@@ -29,6 +29,10 @@ imports only those above it in this list:
   :mod:`replay.short_track` lays the selection out as one road and rides it
   again; :mod:`replay.short_run` writes and verifies it for ``replay
   equivalent -o``.
+- :mod:`replay.matrix_files`, :mod:`replay.track_loads`,
+  :mod:`replay.equivalent_run`: what ``replay damage-matrix``, ``replay
+  simulate`` and ``replay equivalent`` do, as functions (the commands and
+  ``motoprofile demo`` call them).
 - :mod:`replay.cli`: the ``motoprofile replay ...`` commands.
 
 Numeric modules (road, trajectory, speed) are pure functions and frozen

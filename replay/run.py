@@ -64,7 +64,11 @@ from replay.speed import DEFAULT_SPEED_DS_M, SpeedProfile, TimeSeries, resample,
 from replay.speed_csv import format_speed_csv
 from replay.track import Track
 
-__all__ = ["SUMMARY_SCHEMA", "TrackOptions", "check_output_dir", "write_track"]
+__all__ = ["DEFAULT_RIDERS", "SUMMARY_SCHEMA", "TrackOptions", "check_output_dir",
+           "track_report", "write_track"]
+
+#: The riders of a track when nobody names one: all of thesis Table 4.5.
+DEFAULT_RIDERS = ("beginner", "advanced", "expert")
 
 SUMMARY_SCHEMA = "motoprofile.replay-summary/1"
 #: Samples of each seed's road used for its PSD and class estimate (100 km at 5 cm).
@@ -311,3 +315,24 @@ def _summary(track: Track, riders: Sequence[Rider], seeds: Sequence[int], opts: 
             "gd_n0_m3": _stats(np.array(gd)) if gd else None,
         },
     }
+
+
+def track_report(track: Track, riders: Sequence[Rider], summary: dict[str, Any],
+                 out_dir: Path) -> list[str]:
+    """What ``replay track`` prints of a written track: length, curves, seeds x riders,
+    each rider's duration and largest accelerations (m/s^2), the road's rms over seeds."""
+    seeds = summary["seeds"]
+    lines = [f"{track.vehicle_id}: {track.length_m / 1000:.2f} km, "
+             f"{len(track.trajectory.curves)} curves, {len(seeds)} seeds x {len(riders)} "
+             f"riders -> {out_dir}",
+             f"{'rider':<12}{'duration s':>12}{'max accel':>11}{'max brake':>11}"
+             f"{'max lat':>9}  (m/s^2)"]
+    for r in riders:
+        run0 = next(x for x in summary["runs"] if x["rider"] == r.name)
+        lines.append(f"{r.name:<12}{run0['duration_s']:>12.1f}{run0['max_accel_mps2']:>11.2f}"
+                     f"{run0['max_decel_mps2']:>11.2f}{run0['max_lat_accel_mps2']:>9.2f}")
+    spread = summary["spread"]["rms_m"]
+    lines.append(f"road rms over seeds: {1000 * spread['min']:.2f} .. "
+                 f"{1000 * spread['max']:.2f} mm")
+    lines.append(f"summary: {out_dir / 'summary.json'}")
+    return lines

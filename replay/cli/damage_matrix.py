@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -134,11 +133,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from onboard.damage_matrix import write_damage_matrix
     from replay.executor import open_executor
     from replay.loads import load_model
     from replay.loads.matrix import MatrixSettings, build_matrix_set, loads_of
     from replay.loads.model import LoadModelError
+    from replay.matrix_files import (
+        default_cache_dir,
+        matrix_summary,
+        plot_matrices,
+        plot_path,
+        write_matrix_files,
+    )
     from replay.progress import ProgressBar
 
     def limits(specs: list[str], option: str) -> dict[str, float]:
@@ -166,9 +171,7 @@ def run(args: argparse.Namespace) -> int:
         raise LoadModelError(f"limits for {', '.join(wrong)}, which the {args.kind} matrices do "
                              f"not have; their loads are {', '.join(loads_of(args.kind))}")
     model = load_model(args.vehicle)
-    cache = None if args.no_cache else Path(
-        args.cache or os.environ.get("MOTOPROFILE_CACHE")
-        or Path.home() / ".cache" / "motoprofile") / "damage-cells"
+    cache = None if args.no_cache else default_cache_dir(args.cache)
     bar = ProgressBar(enabled=None if not (args.quiet or args.json) else False)
     counts: dict[str, int] = {}
     with open_executor(args.executor) as ex:
@@ -176,20 +179,8 @@ def run(args: argparse.Namespace) -> int:
                                  counts=counts, kind=args.kind)
     matrices = built.matrices
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
-    for load, by_stat in matrices.items():
-        for name, stat in ((f"{load}.json", args.statistic), *(
-                (f"{load}.{k}.json", k) for k in ("median", "min", "max"))):
-            write_damage_matrix(out / name, by_stat[stat])
-            files.append({"path": str(out / name), "load": load, "statistic": stat})
-    plot_path = out / ("matrices.png" if args.kind == "vertical" else
-                       f"matrices-{args.kind}.png")
-    try:
-        _plot(matrices, args.statistic, plot_path, args.kind)
-        plot: str | None = str(plot_path)
-    except ImportError:
-        plot = None
+    files = write_matrix_files(out, matrices, args.statistic)
+    plot = plot_matrices(matrices, args.statistic, plot_path(out, args.kind), args.kind)
     if args.json:
         doc = _json_doc(matrices, files, plot, out, args, settings, model, cache, counts)
         for load, entry in doc["loads"].items():
@@ -204,16 +195,7 @@ def run(args: argparse.Namespace) -> int:
         json.dump(doc, sys.stdout, indent=2, allow_nan=False)
         sys.stdout.write("\n")
         return 0
-    shown = f" and {plot}" if plot else " (no plot: pip install 'motoprofile[plot]')"
-    first = next(iter(matrices))
-    cats = built.counts(first)
-    n_cells = sum(cats.values())
-    limit = built.misuse_limits_n[first]
-    above = f" above {limit:.0f} N" if limit != float("inf") else ""
-    kind = "" if args.kind == "vertical" else f"{args.kind} "
-    print(f"{len(matrices)} loads x {n_cells} {kind}cells ({n_cells - cats['service']} "
-          f"cells outside the service range for {first}: {cats['special']} special, "
-          f"{cats['misuse']} misuse{above}) -> {out}/<load>.json{shown}")
+    print(matrix_summary(built, out, plot, args.kind))
     return 0
 
 
@@ -270,33 +252,3 @@ def _outside(kind: str, shape: tuple[int, ...]) -> Any:
     from onboard.histograms import lateral_valid_cells
 
     return ~lateral_valid_cells() if kind == "lateral" else np.zeros(shape, dtype=bool)
-
-
-def _plot(matrices: dict[str, Any], statistic: str, path: Path, kind: str = "vertical") -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from onboard.histograms import SPEED_BINS_MPS
-
-    fig, axes = plt.subplots(1, len(matrices), figsize=(4.2 * len(matrices), 3.8),
-                             layout="constrained")
-    for ax, (load, by_stat) in zip(np.atleast_1d(axes), matrices.items(), strict=True):
-        m = by_stat[statistic]
-        a = m.values_array()
-        with np.errstate(divide="ignore"):
-            im = ax.imshow(np.log10(a), origin="upper" if kind == "lateral" else "lower",
-                           aspect="auto", cmap="magma")
-        ax.set_xticks(range(12), [f"{v:.0f}" for v in SPEED_BINS_MPS], fontsize=7)
-        labels = [str(r) if kind == "vertical" else f"{r:.3g}" for r in m.rows]
-        ax.set_yticks(range(len(labels)), labels, fontsize=7)
-        ax.set_ylabel({"vertical": "ISO 8608 class", "lateral": "curvature (1/m)",
-                       "longitudinal": "acceleration (m/s^2)"}[kind])
-        ax.set_xlabel("speed (m/s)")
-        ax.set_title(f"{load}: log10 d_ij ({statistic})\nblank: outside service range",
-                     fontsize=9)
-        fig.colorbar(im, ax=ax)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)

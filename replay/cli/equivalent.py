@@ -140,144 +140,33 @@ def _shares(specs: list[str], loads: tuple[str, ...]) -> list[float]:
     return [share.get(n, default) for n in loads]  # type: ignore[misc]
 
 
-def _tracks(args: argparse.Namespace
-            ) -> tuple[Any, dict[str, Any], dict[str, str], dict[str, str]]:
-    """The damage table of --track files, their columns, roads and file names by track."""
-    from pathlib import Path
+def _options(args: argparse.Namespace) -> Any:
+    from replay.equivalent_run import EquivalentOptions
 
-    from onboard.csvio import read_csv_columns
-    from replay.equivalent import EquivalentTrackError, segment_damage
-
-    if not args.segment_m:
-        raise EquivalentTrackError("--track needs --segment-m (the thesis used 15 m)")
-    rides: dict[str, dict[str, Any]] = {}
-    roads: dict[str, str] = {}
-    files: dict[str, str] = {}
-    for spec in args.track:
-        loads, _, road = spec.partition("@")
-        name = Path(loads).parent.name or Path(loads).stem
-        if name in rides:
-            name = f"{name}-{len(rides)}"
-        rides[name] = read_csv_columns(loads, required=["s_m"])
-        files[name] = loads
-        if road:
-            roads[name] = road
-    table = segment_damage(list(rides.items()), args.segment_m, beta=args.beta)
-    return table, rides, roads, files
-
-
-def _write_short(args: argparse.Namespace, model: Any, doc: dict[str, Any],
-                 rides: dict[str, Any], roads: dict[str, str], files: dict[str, str]
-                 ) -> dict[str, Any]:
-    from replay.ride_file import check_simulated_vehicle
-    from replay.short_run import write_short_track
-
-    if args.verify is not False:
-        for loads in files.values():
-            check_simulated_vehicle(loads, model.vehicle.fingerprint(),
-                                    "verify with the same vehicle (or --no-verify):")
-    return write_short_track(
-        args.output, doc["selected"], rides, roads, args.segment_m, doc["p"], model,
-        vehicle_name=args.vehicle or model.vehicle.name, run_m=args.run_m,
-        join_m=args.join_m, join_accel_mps2=args.join_accel_mps2,
-        verify=args.verify is not False, tolerance=args.tolerance, beta=args.beta)
-
-
-def _check_short_options(args: argparse.Namespace) -> None:
-    """Refuse -o options that cannot work before the solver runs."""
-    from replay.equivalent import EquivalentTrackError
-
-    if args.verify and not args.output:
-        raise EquivalentTrackError("--verify rides the written short track: give -o SHORT.crg")
-    if args.output and args.damage:
-        raise EquivalentTrackError("-o needs --track LOADS.csv@ROAD.crg: a --damage table has "
-                                   "no roads to cut the segments from")
-    if not (args.run_m >= 0 and args.join_m > 0 and 0 <= args.tolerance < 1):
-        raise EquivalentTrackError("--run-m must be >= 0, --join-m > 0 and --tolerance in "
-                                   "[0, 1)")
-    if args.join_accel_mps2 is not None and not args.join_accel_mps2 > 0:
-        raise EquivalentTrackError("--join-accel-mps2 must be > 0 m/s^2")
-    if args.repair < 0:
-        raise EquivalentTrackError("--repair must be >= 0 rounds")
-
-
-def _raised(p_selected: dict[str, float], doc: dict[str, Any], tolerance: float
-            ) -> dict[str, float] | None:
-    """The selection's targets raised by each short load's shortfall, or None if none can rise.
-
-    A load whose verified share fell short of its promise p gets its target
-    raised by ``p - share`` plus half the tolerance (so the next road aims at
-    the middle of the band, not its edge), capped at 1.
-    """
-    raised = dict(p_selected)
-    for load in doc["verification"]["not_kept"]:
-        v = doc["verified"][load]
-        raised[load] = min(1.0, p_selected[load] + (v["p"] - v["share"]) + 0.5 * tolerance)
-    return raised if raised != p_selected else None
+    return EquivalentOptions(
+        segment_m=args.segment_m, beta=args.beta, time_limit_s=args.time_limit_s,
+        output=args.output, run_m=args.run_m, join_m=args.join_m,
+        join_accel_mps2=args.join_accel_mps2, verify=args.verify, tolerance=args.tolerance,
+        repair=args.repair, vehicle=args.vehicle, objective=args.objective)
 
 
 def run(args: argparse.Namespace) -> int:
-    from replay.equivalent import (
-        EquivalentTrackError,
-        count_pieces,
-        read_damage_table,
-        segment_follows,
-        select_equivalent,
-        selection_table,
-    )
+    from replay.equivalent import read_damage_table
+    from replay.equivalent_run import check_options, check_speeds, read_tracks, solve_equivalent
 
-    _check_short_options(args)
+    opts = _options(args)
+    check_options(opts, damage_table=bool(args.damage))
     rides: dict[str, Any] = {}
     roads: dict[str, str] = {}
     files: dict[str, str] = {}
     if args.damage:
         table = read_damage_table(args.damage)
     else:
-        table, rides, roads, files = _tracks(args)
-        no_speed = [f for name, f in files.items() if "speed_mps" not in rides[name]]
-        if args.output and args.verify is not False and no_speed:
-            raise EquivalentTrackError(
-                f"{no_speed[0]} has no speed_mps column: the verification rides the short "
-                "track at the original speeds; pass --no-verify to write it without")
+        table, rides, roads, files = read_tracks(args.track, args.segment_m, args.beta)
+        check_speeds(opts, rides, files)
     promise = dict(zip(table.loads, _shares(args.p, table.loads), strict=True))
     objective = args.objective or ("written" if args.output else "segments")
-    model = None
-    if args.output or objective == "written":
-        from replay.loads import load_model
-
-        model = load_model(args.vehicle)  # once: the joins' cost and the verification ride
-    # What a join adds at the least: one wheelbase of the road after, then the fade.
-    join_cost_m = (model.vehicle.wheelbase_m + args.join_m
-                   if model is not None and objective == "written" else 0.0)
-    follows = segment_follows(table.keys)
-
-    def select(p_selected: dict[str, float]) -> tuple[Any, dict[str, Any]]:
-        sel = select_equivalent(table.damage, [p_selected[n] for n in table.loads],
-                                time_limit_s=args.time_limit_s, lengths_m=table.lengths_m,
-                                follows=follows, join_m=join_cost_m)
-        doc = selection_table(sel, table.keys, table.lengths_m)
-        doc["objective"] = {"minimised": objective, "join_cost_m": join_cost_m,
-                            "pieces": count_pieces(sel.selected, follows)}
-        doc["p"] = promise
-        doc["loads"] = {n: {"d_res": float(sel.d_res[i]), "d_tot": float(sel.d_tot[i]),
-                            "share": float(sel.share[i])} for i, n in enumerate(table.loads)}
-        if args.output:
-            doc["output"] = args.output
-            doc.update(_write_short(args, model, doc, rides, roads, files))
-        return sel, doc
-
-    p_selected = dict(promise)
-    sel, doc = select(p_selected)
-    rounds = 0
-    while (args.output and doc.get("verification") and not doc["verification"]["kept"]
-           and rounds < args.repair
-           and (raised := _raised(p_selected, doc, args.tolerance)) is not None):
-        rounds += 1
-        p_selected = raised
-        sel, doc = select(p_selected)
-    if args.output and doc.get("verification"):
-        doc["repair"] = {"rounds": rounds, "max_rounds": args.repair,
-                         "p_selected": p_selected}
+    sel, doc = solve_equivalent(table, promise, opts, rides=rides, roads=roads, files=files)
     if args.json:
         json.dump(doc, sys.stdout, indent=2, allow_nan=False)
         sys.stdout.write("\n")

@@ -10,9 +10,6 @@ from typing import Any
 
 __all__ = ["add_parser", "run"]
 
-_DEFAULT_RIDERS = ("beginner", "advanced", "expert")
-
-
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """The ``track`` sub-command."""
     p = sub.add_parser(
@@ -141,14 +138,14 @@ def run(args: argparse.Namespace) -> int:
     from replay.progress import ProgressBar
     from replay.riders import resolve_rider
     from replay.road import RoadSettings
-    from replay.run import TrackOptions, check_output_dir, write_track
+    from replay.run import DEFAULT_RIDERS, TrackOptions, check_output_dir, track_report, write_track
     from replay.track import track_from_profile
 
     out = Path(args.out)
     check_output_dir(out, args.force)  # before any download or computation
     if args.seeds < 1:
         raise ReplayError(f"--seeds must be at least 1, got {args.seeds}")
-    riders = [resolve_rider(r) for r in (args.rider or _DEFAULT_RIDERS)]
+    riders = [resolve_rider(r) for r in (args.rider or DEFAULT_RIDERS)]
     lo, hi = _band(args.band)
     options = TrackOptions(
         road=RoadSettings(method=args.method, n_min_cpm=lo, n_max_cpm=hi, sines=args.sines,
@@ -171,16 +168,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"{track.vehicle_id}: {track.length_m / 1000:.2f} km, "
-          f"{len(track.trajectory.curves)} curves, {len(seeds)} seeds x {len(riders)} riders "
-          f"-> {out}")
-    print(f"{'rider':<12}{'duration s':>12}{'max accel':>11}{'max brake':>11}{'max lat':>9}"
-          "  (m/s^2)")
-    for r in riders:
-        run0 = next(x for x in summary["runs"] if x["rider"] == r.name)
-        print(f"{r.name:<12}{run0['duration_s']:>12.1f}{run0['max_accel_mps2']:>11.2f}"
-              f"{run0['max_decel_mps2']:>11.2f}{run0['max_lat_accel_mps2']:>9.2f}")
-    spread = summary["spread"]["rms_m"]
-    print(f"road rms over seeds: {1000 * spread['min']:.2f} .. {1000 * spread['max']:.2f} mm")
-    print(f"summary: {out / 'summary.json'}")
+    for line in track_report(track, riders, summary, out):
+        print(line)
     return 0
