@@ -88,6 +88,16 @@ class UploadReport:
     attempts: int = 0
     stopped_reason: str | None = None
 
+    def lines(self) -> list[str]:
+        """The report as ``onboard upload`` prints it: counts, each quarantined log with
+        its reason, why the run stopped early."""
+        out = [f"uploaded {len(self.uploaded)}, already stored {len(self.already_stored)}, "
+               f"quarantined {len(self.quarantined)}, left in spool {self.left_in_spool}"]
+        out += [f"  quarantined {log_id}: {reason}" for log_id, reason in self.quarantined]
+        if self.stopped_reason:
+            out.append(f"  stopped: {self.stopped_reason}")
+        return out
+
 
 @dataclass
 class _Tally:

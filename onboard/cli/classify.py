@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import hashlib
 import math
 import sys
-from datetime import UTC, datetime, timedelta
+from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,6 +18,7 @@ from onboard.cli._common import (
     load_vehicle_argument,
     parse_utc,
 )
+from onboard.file_rides import file_digest, ride_digest, ride_start_times
 from onboard.limits import MAX_FS_HZ, MAX_WINDOW_S, RIDE_GAP_S
 from onboard.outfiles import print_json
 
@@ -387,56 +387,14 @@ def _write(rides: list[ClassifiedLog], out: Path, plot: Path | None, inputs: lis
     return written
 
 
-def _start_times(start: datetime | None, src: Path, t_starts_s: list[float],
-                 t_end_s: float, notes: list[str]) -> list[datetime]:
-    """The UTC start of each ride: from --start-time, Unix-time stamps, or the file's mtime.
-
-    ``t_starts_s``: each ride's first time stamp; ``t_end_s``: the last one of
-    the file. Rides keep their distance in time from the first.
-    """
-    from onboard.rides import EPOCH_RANGE_S
-
-    t0 = t_starts_s[0]
-    if start is None and EPOCH_RANGE_S[0] <= t0 <= EPOCH_RANGE_S[1]:
-        return [datetime.fromtimestamp(t, tz=UTC) for t in t_starts_s]
-    if start is None:
-        notes.append("start time taken from the file's modification time; "
-                     "give --start-time to set it")
-        mtime = datetime.fromtimestamp(src.stat().st_mtime, tz=UTC)
-        start = mtime - timedelta(seconds=max(t_end_s - t0, 0.0))
-    return [start + timedelta(seconds=t - t0) for t in t_starts_s]
-
-
-def _ride_digest(digest: str, k: int) -> str:
-    """The source digest of ride ``k`` (ride 0: the file's own, as for a one-ride file)."""
-    return digest if k == 0 else hashlib.sha256(f"{digest}:ride-{k}".encode()).hexdigest()
-
-
-def _file_digest(files: list[Path]) -> str:
-    h = hashlib.sha256()
-    for f in files:
-        with open(f, "rb") as fh:
-            while block := fh.read(1 << 20):
-                h.update(block)
-    return h.hexdigest()
-
-
 def _classify_csv(src: Path, args: argparse.Namespace, vehicle: Vehicle,
                   settings: RideSettings, start: datetime | None,
                   notes: list[str]) -> list[ClassifiedLog]:
-    from onboard.decoded_csv import read_decoded_rides
-    from onboard.pipeline import classify_stream
+    from onboard.file_rides import classify_decoded_csv
 
-    decoded = read_decoded_rides(src, fs_hz=args.fs_hz, max_gap_s=args.max_gap_s,
-                                 ride_gap_s=args.ride_gap_s)
-    notes.extend(decoded.notes)
-    rides = decoded.rides
-    starts = _start_times(start, src, [r.t_start_s for r in rides], rides[-1].t_end_s, notes)
-    digest = _file_digest([src])
-    return [classify_stream(ride.chunks(), vehicle, fs_hz=args.fs_hz,
-                            vehicle_id=args.vehicle_id, start_time=t,
-                            source_digest=_ride_digest(digest, k), settings=settings)
-            for k, (ride, t) in enumerate(zip(rides, starts, strict=True))]
+    return classify_decoded_csv(src, vehicle, settings, fs_hz=args.fs_hz,
+                                max_gap_s=args.max_gap_s, ride_gap_s=args.ride_gap_s,
+                                vehicle_id=args.vehicle_id, start=start, notes=notes)
 
 
 def _classify_can_log(src: Path, args: argparse.Namespace, vehicle: Vehicle,
@@ -450,13 +408,13 @@ def _classify_can_log(src: Path, args: argparse.Namespace, vehicle: Vehicle,
     if not files:
         raise InputError(f"{src}: a directory with no .mcap recordings in it")
     db, smap = load_can_arguments(args)
-    digest = _file_digest(files)
+    digest = file_digest(files)
     made: list[RideSession] = []
 
     def make_session() -> RideSession:
         session = RideSession(db, smap, vehicle, fs_hz=args.fs_hz, max_gap_s=args.max_gap_s,
                               vehicle_id=args.vehicle_id,
-                              source_digest=_ride_digest(digest, len(made)),
+                              source_digest=ride_digest(digest, len(made)),
                               settings=settings, backend=args.decoder,
                               max_jump_s=args.ride_gap_s)
         made.append(session)
@@ -475,13 +433,13 @@ def _classify_mf4(src: Path, args: argparse.Namespace, vehicle: Vehicle,
     from onboard.can.session import RideSession
 
     cmap = load_channel_map(args.signals)
-    digest = _file_digest([src])
+    digest = file_digest([src])
     made: list[RideSession] = []
 
     def make_session() -> RideSession:
         session = RideSession(None, cmap, vehicle, fs_hz=args.fs_hz, max_gap_s=args.max_gap_s,
                               vehicle_id=args.vehicle_id,
-                              source_digest=_ride_digest(digest, len(made)),
+                              source_digest=ride_digest(digest, len(made)),
                               settings=settings, max_jump_s=args.ride_gap_s)
         made.append(session)
         return session
@@ -498,9 +456,9 @@ def _timed_rides(result: CanRides, src: Path, args: argparse.Namespace,
     rides = result.rides
     last = rides[-1]
     t_end = last.ride_start_s + last.log.duration_s
-    starts = _start_times(start, src, [r.ride_start_s for r in rides], t_end, notes)
+    starts = ride_start_times(start, src, [r.ride_start_s for r in rides], t_end, notes)
     return [ride.log if t == ride.log.start_time else
-            _with_start(ride.log, t, args.vehicle_id, _ride_digest(digest, ride.index))
+            _with_start(ride.log, t, args.vehicle_id, ride_digest(digest, ride.index))
             for ride, t in zip(rides, starts, strict=True)]
 
 

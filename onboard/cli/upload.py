@@ -68,10 +68,6 @@ def run(args: argparse.Namespace) -> int:
                     "left_in_spool": report.left_in_spool, "attempts": report.attempts,
                     "stopped_reason": report.stopped_reason})
     else:
-        print(f"uploaded {len(report.uploaded)}, already stored {len(report.already_stored)}, "
-              f"quarantined {len(report.quarantined)}, left in spool {report.left_in_spool}")
-        for log_id, reason in report.quarantined:
-            print(f"  quarantined {log_id}: {reason}")
-        if report.stopped_reason:
-            print(f"  stopped: {report.stopped_reason}")
+        for line in report.lines():
+            print(line)
     return 1 if report.left_in_spool else 0
