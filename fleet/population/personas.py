@@ -241,7 +241,7 @@ def _persona(source: str, name: str, value: Any) -> Persona:
         raise _error(source, s.where, f"no speed for class(es) {', '.join(missing)}, which have "
                      f"a share; add e.g. {missing[0]} = {{ mean_mps = 20, sd_mps = 4 }}")
 
-    lateral_g, caps = 1.0, {}
+    lateral_g, caps = 1.0, dict[int, float]()
     if isinstance(t.items.get("rider"), str):
         lateral_g, caps = _table_4_5_rider(source, t.key("rider"), t.items.pop("rider"))
     elif (r := t.optional_table("rider")) is not None:
