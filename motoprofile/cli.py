@@ -17,7 +17,8 @@ from collections.abc import Sequence
 
 __all__ = ["main"]
 
-_GROUPS = ("onboard.cli", "fleet.cli", "replay.cli")
+#: The command groups, in the order ``--help`` lists them; each module has ``register(sub)``.
+_GROUPS = ("onboard.cli", "fleet.cli", "replay.cli", "motoprofile.demo.cli")
 
 #: Top-level modules of the ``fleet`` extra (the service's server and database stack).
 #: A command that needs one and finds it missing says how to install it, in one line,
@@ -54,11 +55,6 @@ def build_parser() -> argparse.ArgumentParser:
         register = getattr(module, "register", None)
         if register is not None:
             register(sub)
-    from motoprofile.demo import add_parser as add_demo
-    from motoprofile.demo import run as run_demo
-
-    p = add_demo(sub)
-    p.set_defaults(_run=run_demo)
     return parser
 
 

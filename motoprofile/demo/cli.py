@@ -18,30 +18,30 @@
    segments;
 6. writes an HTML report with plots and prints a summary.
 
-Everything runs through the same commands and APIs a user has: the fleet is
-a real uvicorn process, uploads go over HTTP, replay asks the fleet.
+Every step runs what a user's command runs, through the same library calls
+(:mod:`motoprofile.demo.steps`, one function per command) and the same HTTP
+API: the fleet is a real uvicorn process, uploads go over HTTP, replay asks
+the fleet. This module is the ``demo`` command group of ``motoprofile``
+(:func:`register`, found by :mod:`motoprofile.cli` like the other groups);
+it parses, calls the steps in order and prints.
 
-Imports the standard library here; numpy, httpx and the onboard, fleet and
-replay commands inside the functions that need them.
+Imports the standard library and :mod:`motoprofile.playback`,
+:mod:`motoprofile.demo.steps` here; numpy, httpx, :mod:`onboard` and
+:mod:`replay` inside the functions that need them.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
-import json
-import socket
-import subprocess
-import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
+from motoprofile.demo import steps
+from motoprofile.demo.steps import KIND_LOADS, LOADS
 from motoprofile.playback import FAST_SPEED_FACTOR, playback_for, ride_customer
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "register", "run"]
 
 DESCRIPTION = """\
 Run the motoprofile main job on embedded defaults. Nothing to install or
@@ -74,17 +74,13 @@ examples:
   motoprofile demo --bus udp_multicast:239.74.163.2 --customers 2 --hours 0.01
 """
 
-#: The loads the demo stores and ranks, per kind of matrix; the first of each kind names
-#: the kind's design-relevant customer.
-KIND_LOADS: dict[str, tuple[str, ...]] = {
-    "vertical": ("fz_front_n", "fz_rear_n", "fs_front_n", "fs_rear_n"),
-    "lateral": ("fy_front_n", "fy_rear_n"),
-    "longitudinal": ("fx_front_n", "fx_rear_n"),
-}
-LOADS = tuple(load for loads in KIND_LOADS.values() for load in loads)
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` command to a top-level parser (as the other groups register)."""
+    add_parser(subparsers).set_defaults(_run=run)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``demo`` command's parser."""
     p = sub.add_parser("demo", help="run the whole mission on embedded defaults (start here)",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -128,57 +124,6 @@ class _Step:
               flush=True)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _token(db: str, scope: str, *vehicle: str) -> str:
-    """``motoprofile fleet token create`` (in this process: one interpreter start less)."""
-    from motoprofile.cli import main as cli_main
-
-    argv = ["fleet", "token", "create", "--scope", scope, *vehicle, "--database", db]
-    with contextlib.redirect_stdout(io.StringIO()) as text:
-        status = cli_main(argv)
-    if status:
-        raise RuntimeError(f"motoprofile {' '.join(argv)} failed (status {status})")
-    return text.getvalue().strip()
-
-
-@contextlib.contextmanager
-def _fleet(data_dir: Path, log_path: Path) -> Iterator[tuple[str, str]]:
-    import httpx
-
-    data_dir.mkdir(parents=True, exist_ok=True)
-    port = _free_port()
-    url = f"http://127.0.0.1:{port}"
-    db = f"sqlite:///{data_dir / 'fleet.db'}"
-    with open(log_path, "w") as log:
-        # one worker: a handful of bikes, and each worker start costs seconds (more on
-        # the emulated CPU of vcan-vm)
-        proc = subprocess.Popen([sys.executable, "-m", "motoprofile", "fleet", "serve",
-                                 "--database", db, "--host", "127.0.0.1", "--port", str(port),
-                                 "--workers", "1"],
-                                stdout=log, stderr=subprocess.STDOUT)
-        try:
-            deadline = time.monotonic() + 300  # generous: an emulated CPU starts it slowly
-            while True:
-                with contextlib.suppress(httpx.HTTPError):
-                    if httpx.get(f"{url}/v1/health", timeout=2).status_code == 200:
-                        break
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    raise RuntimeError(f"the fleet service did not start; see {log_path}")
-                time.sleep(0.3)
-            yield url, db
-        finally:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-
-
 def _check_summary(check: list) -> str:
     """One line per load of the Table 4.9 check (replay.loads.validation.MatrixCheck)."""
     lines = ["      Table 4.9 check, the simulated ride classified back: matrix estimate / "
@@ -217,7 +162,6 @@ def run(args: argparse.Namespace) -> int:
     import httpx
     import numpy as np
 
-    from motoprofile.cli import main as cli_main
     from motoprofile.personas import draw_legs, load_personas
     from motoprofile.report import persona_comparison, write_report
     from onboard.can.live import af_can_available
@@ -241,25 +185,16 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     shares = np.array([p.share for p in personas])
     with tempfile.TemporaryDirectory(prefix="motoprofile-demo-") as tmp, \
-            _fleet(Path(args.fleet_data or tmp), out / "fleet.log") as (url, db):
+            steps.fleet_service(Path(args.fleet_data or tmp), out / "fleet.log") as (url, db), \
+            steps.Tokens(db) as tokens:
         step(f"fleet service on {url} (SQLite in {tmp}); creating tokens")
-        admin, analyst = _token(db, "admin"), _token(db, "analyst")
-        analyst_file = Path(tmp) / "analyst.token"
-        analyst_file.write_text(analyst + "\n")
+        admin, analyst = tokens.create("admin"), tokens.create("analyst")
 
         step("damage-score matrices with the built-in model, vertical, lateral and "
              "longitudinal (cached after the first run)")
         for kind in KIND_LOADS:
-            status = cli_main(["replay", "damage-matrix", "--kind", kind, "-o",
-                               str(out / "matrices"), "--seeds", str(args.seeds),
-                               "--executor", args.executor])
-            if status:
-                return status
-        for load in LOADS:
-            doc = json.loads((out / "matrices" / f"{load}.json").read_text())
-            r = httpx.put(f"{url}/v1/damage-matrices/{load}", json=doc,
-                          headers={"Authorization": f"Bearer {admin}"}, timeout=30)
-            r.raise_for_status()
+            steps.damage_matrices(out / "matrices", kind, args.seeds, args.executor)
+        steps.upload_matrices(url, admin, out / "matrices", LOADS)
 
         where = (f"one after the other on {playback.bus(0)}" if playback.channel else
                  f"each bike on its own '{playback.interface}' bus")
@@ -277,11 +212,8 @@ def run(args: argparse.Namespace) -> int:
             legs = draw_legs(persona, rng, args.hours * 3600.0)
             info = ride_customer(vehicle_id, legs, 1000 * args.seed + k, playback,
                                  playback.bus(k), out / "customers", 1.7e9 + 86400.0 * k)
-            token = _token(db, "vehicle", "--vehicle", vehicle_id)
-            token_file = Path(tmp) / f"{vehicle_id}.token"
-            token_file.write_text(token + "\n")
-            status = cli_main(["onboard", "upload", "--fleet", url, "--token-file",
-                               str(token_file), str(info["spool"])])
+            status = steps.upload_spool(url, tokens.create("vehicle", vehicle_id),
+                                        info["spool"])
             if status:
                 return status
             customers.append({"vehicle_id": vehicle_id, "persona": persona.name, **info})
@@ -311,35 +243,17 @@ def run(args: argparse.Namespace) -> int:
 
         step(f"replay: {design}'s track, speed profiles, loads, damage-equivalent track")
         track_dir = out / "track"
-        status = cli_main(["replay", "track", "--fleet", url, "--customer", design,
-                           "--token-file", str(analyst_file), "--seeds", "1", "-o",
-                           str(track_dir), "--force", "--no-progress"])
-        if status:
-            return status
-        seed_dir = sorted(track_dir.glob("seed-*"))[0]
+        seed_dir = steps.customer_track(url, analyst, design, track_dir)
         loads_csv = out / "loads-expert.csv"
-        status = cli_main(["replay", "simulate", str(seed_dir / "road.crg"), "--speed",
-                           str(seed_dir / "speed-expert.csv"), "-o", str(loads_csv),
-                           "--fs-hz", "200"])
-        if status:
-            return status
+        steps.track_loads(seed_dir / "road.crg", seed_dir / "speed-expert.csv", loads_csv,
+                          fs_hz=200.0)
         # Thesis Table 4.9: the simulated ride classified back, its damage against the
         # matrices' estimate from its own class x speed histogram.
-        with contextlib.redirect_stdout(io.StringIO()):
-            status = cli_main(["onboard", "classify", str(loads_csv), "-o",
-                               str(out / "loads-expert.json")])
-        if status:
-            return status
+        steps.classify_loads(loads_csv, out / "loads-expert.json")
         check = check_ride(loads_csv, out / "loads-expert.json", out / "matrices")
         print(_check_summary(check), flush=True)
-        with open(out / "equivalent.json", "w") as fh, contextlib.redirect_stdout(fh):
-            status = cli_main(["replay", "equivalent", "--track",
-                               f"{loads_csv}@{seed_dir / 'road.crg'}", "--segment-m", "15",
-                               "--p", "0.9", "-o", str(out / "equivalent.crg"), "--json",
-                               "--time-limit-s", "60"])
-        if status:
-            return status
-        equivalent = json.loads((out / "equivalent.json").read_text())
+        equivalent = steps.equivalent_track(loads_csv, seed_dir / "road.crg",
+                                            out / "equivalent.crg", out / "equivalent.json")
         profile = httpx.get(f"{url}/v1/customers/{design}/profile",
                             headers={"Authorization": f"Bearer {analyst}"}, timeout=60).json()
         detail = httpx.get(f"{url}/v1/customers/{design}",
