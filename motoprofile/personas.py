@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from onboard.errors import ConfigError
+from onboard.fileio import FileErrors, read_toml
 from onboard.iso8608 import class_index
 from onboard.simulation.ride import Leg
 
@@ -57,21 +58,22 @@ def _pair(value: object, what: str) -> tuple[float, float]:
     raise ConfigError(f"{what}: expected a positive number or [low, high], got {value!r}")
 
 
+_PERSONAS_FILE = FileErrors(ConfigError, what="personas file", invalid_message="not valid TOML")
+
+
 def load_personas(path: str | Path | None = None) -> tuple[Persona, ...]:
     """The personas of a TOML file (default: the shipped set)."""
     if path is None:
         text = resources.files("motoprofile").joinpath("data/personas.toml").read_text("utf-8")
         source = "personas.toml"
-    else:
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ConfigError(f"{path}: no such personas file") from None
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:  # the shipped file: a broken install
+            raise ConfigError(f"{source}: not valid TOML ({exc})") from None
+    else:
         source = str(path)
-    try:
-        table = tomllib.loads(text).get("persona", {})
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML ({exc})") from None
+        doc = read_toml(path, _PERSONAS_FILE)
+    table = doc.get("persona", {})
     out = []
     for name, p in table.items():
         where = f"{source}: persona {name}"

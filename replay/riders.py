@@ -36,12 +36,12 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from onboard.constants import G_MPS2
+from onboard.fileio import FileErrors, read_toml
 from onboard.iso8608 import CLASSES
 from onboard.rider_types import TABLE_4_5, RiderType
 from replay.errors import RiderError
@@ -199,18 +199,16 @@ def parse_rider(doc: Any, where: str = "rider file") -> Rider:
                  brake_g=table.get("brake_g"), source=where)
 
 
+_RIDER_FILE = FileErrors(RiderError, what="rider file",
+                         hint="write one with 'motoprofile onboard rider-profile' or name a "
+                              "built-in rider (beginner, advanced, expert)",
+                         unreadable="cannot read rider file", invalid_message="not valid TOML")
+
+
 def load_rider(path: str | Path) -> Rider:
     """Read a rider TOML file; :class:`RiderError` says what is wrong."""
-    p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RiderError(f"{p}: no such rider file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RiderError(f"{p}: cannot read rider file: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise RiderError(f"{p}: not valid TOML: {exc}") from None
-    return parse_rider(doc, str(p))
+    doc = read_toml(path, _RIDER_FILE)
+    return parse_rider(doc, str(path))
 
 
 def resolve_rider(text: str) -> Rider:

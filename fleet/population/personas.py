@@ -60,6 +60,7 @@ from pathlib import Path
 from typing import Any
 
 from fleet.errors import FleetConfigError
+from onboard.fileio import FileErrors, read_toml
 from onboard.histograms import ROAD_CLASSES, STANDSTILL_MPS
 from onboard.rider_types import TABLE_4_5
 
@@ -291,21 +292,19 @@ def parse_personas(doc: Mapping[str, Any], source: str = "personas") -> PersonaS
     return PersonaSet(personas, source)
 
 
+_PERSONAS_FILE = FileErrors(FleetConfigError, what="personas file",
+                            invalid_message="not valid TOML")
+
+
 def load_personas(path: str | Path | None = None) -> PersonaSet:
     """Read and check a personas file (default: the shipped ``fleet/data/personas.toml``)."""
     if path is None:
         text = resources.files("fleet").joinpath("data/personas.toml").read_text("utf-8")
         source = DEFAULT_PERSONAS
     else:
-        source = str(path)
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise FleetConfigError(f"{source}: no such personas file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise FleetConfigError(f"{source}: cannot read ({exc})") from None
+        return parse_personas(read_toml(path, _PERSONAS_FILE), str(path))
     try:
         doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except tomllib.TOMLDecodeError as exc:  # the shipped file: a broken install
         raise FleetConfigError(f"{source}: not valid TOML ({exc})") from None
     return parse_personas(doc, source)

@@ -62,3 +62,13 @@ def test_unknown_names() -> None:
         resolve_rider("racer")
     with pytest.raises(RiderError, match="no such rider file"):
         resolve_rider("missing.toml")
+
+
+def test_a_folder_or_undecodable_rider_file_is_a_rider_error(tmp_path: Path) -> None:
+    # onboard.fileio: a folder was an IsADirectoryError traceback before
+    with pytest.raises(RiderError, match="a folder, not a rider file"):
+        load_rider(tmp_path)
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b'[rider]\nname = "J\xf6rg"\n')
+    with pytest.raises(RiderError, match="cannot read rider file"):
+        load_rider(latin)

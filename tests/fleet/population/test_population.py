@@ -356,6 +356,8 @@ def test_persona_file_errors_name_the_file_and_key(tmp_path: Path) -> None:
         load_personas(REPO / "motoprofile/data/personas.toml")
     with pytest.raises(FleetConfigError, match="no such personas file"):
         load_personas(tmp_path / "missing.toml")
+    with pytest.raises(FleetConfigError, match="a folder, not a personas file"):
+        load_personas(tmp_path)
     # inf concentration is "no scatter", as absent
     inf = load_personas_text(tmp_path, GOOD.replace("A = 1.0 }", "A = 1.0 }, concentration = inf"))
     assert inf.personas[0].class_concentration is None
