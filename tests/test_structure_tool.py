@@ -135,3 +135,14 @@ def test_repository_tree() -> None:
     assert text.returncode == 0
     assert text.stdout.startswith("modules per package\n")
     assert "import cycles:" in text.stdout
+
+
+def test_the_repository_tree_has_nothing_to_report() -> None:
+    # Issue 19's "Done when": 0 cycles, 0 private cross-package imports, no test
+    # helper, layer breach or command module imported by library code. The
+    # import-linter contracts check the layers; this checks all of the report.
+    done = run("--check")
+    assert done.returncode == 0, done.stdout
+    summary = json.loads(run("--json").stdout)["summary"]
+    assert {k: v for k, v in summary.items() if k != "modules"} == {
+        k: 0 for k in summary if k != "modules"}, summary
