@@ -8,7 +8,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from onboard.can.play import play_on_bus
 from onboard.cli._common import (
     add_bus_arguments,
     add_vehicle_argument,
@@ -201,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
         write_log(Path(args.out), batch)
         summary["output"] = args.out
     else:
+        from onboard.can.play import play_on_bus
+
         summary["sent"] = play_on_bus(args.bus, parse_bus_options(args.bus_option), batch,
                                       args.speed_factor)
         summary["bus"] = args.bus
