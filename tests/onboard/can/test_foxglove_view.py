@@ -215,8 +215,15 @@ def test_onboard_run_foxglove_serves_the_ride(tmp_path: Path) -> None:
         while not virtual.channels.get("fox-run") and time.monotonic() < end:
             time.sleep(0.01)
         client.subscribed.wait(30)
+        # At 5x the ride's own pace, not as fast as the loop runs: the view drops
+        # what a slow client has not read (by design), and under load an unpaced
+        # burst of 11,600 frames left the client only the first seconds' classes.
+        t0, w0 = float(frames.t_s[0]), time.monotonic()
         with can.Bus(interface="virtual", channel="fox-run", preserve_timestamps=True) as tx:
             for m in messages_from_frames(frames):
+                ahead = (m.timestamp - t0) / 5.0 - (time.monotonic() - w0)
+                if ahead > 0.005:
+                    time.sleep(ahead)
                 tx.send(m)
 
     threading.Thread(target=play, daemon=True).start()
