@@ -9,6 +9,8 @@ motorcycle log can be; the modules that apply them say how:
 - :data:`RIDE_GAP_S`: default gap that ends a ride (:mod:`onboard.rides`).
 - :data:`MAX_WINDOW_S`: longest roughness analysis window
   (:mod:`onboard.roughness`).
+- :data:`CLASSIFY_WINDOW_S`, :data:`CURVE_ENTER_DEG`, :data:`CURVE_EXIT_DEG`:
+  ``onboard classify``'s defaults, which the demo's classify step uses too.
 """
 
 from __future__ import annotations
@@ -28,3 +30,10 @@ RIDE_GAP_S = 300.0
 #: Longest roughness analysis window, s: 5 min resolve the lowest ISO octave
 #: band (1/128 cycles/m) with several spectral lines even at walking pace.
 MAX_WINDOW_S = 300.0
+
+#: ``onboard classify --window-s`` default: the analysis window, s.
+CLASSIFY_WINDOW_S = 4.0
+#: ``onboard classify --curve-enter-deg`` default: lean a curve must reach, deg.
+CURVE_ENTER_DEG = 10.0
+#: ``onboard classify --curve-exit-deg`` default: lean below which a curve ends, deg.
+CURVE_EXIT_DEG = 6.0

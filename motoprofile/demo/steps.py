@@ -212,16 +212,18 @@ def classify_loads(loads_csv: Path, output: Path) -> None:
     from onboard.classified_log import write_classified_log
     from onboard.errors import InputError
     from onboard.file_rides import classify_decoded_csv
+    from onboard.limits import CLASSIFY_WINDOW_S, CURVE_ENTER_DEG, CURVE_EXIT_DEG
     from onboard.outfiles import check_output
     from onboard.pipeline import RideSettings, curve_config_for
     from onboard.roughness import RoughnessConfig
     from onboard.vehicle import default_vehicle
 
     vehicle = default_vehicle()
-    # onboard classify's defaults: 4 s windows, curves from 10 deg of lean to 6 deg
-    curves = dataclasses.replace(curve_config_for(vehicle), enter_lean_rad=math.radians(10.0),
-                                 exit_lean_rad=math.radians(6.0))
-    settings = RideSettings(roughness=RoughnessConfig(window_s=4.0), curves=curves)
+    # onboard classify's defaults, from the one place its parser takes them
+    curves = dataclasses.replace(curve_config_for(vehicle),
+                                 enter_lean_rad=math.radians(CURVE_ENTER_DEG),
+                                 exit_lean_rad=math.radians(CURVE_EXIT_DEG))
+    settings = RideSettings(roughness=RoughnessConfig(window_s=CLASSIFY_WINDOW_S), curves=curves)
     out = check_output(output, "-o", [loads_csv])
     rides = classify_decoded_csv(loads_csv, vehicle, settings)
     if len(rides) != 1:

@@ -21,7 +21,13 @@ from onboard.cli._common import (
     load_vehicle_argument,
     parse_utc,
 )
-from onboard.limits import MAX_FS_HZ, RIDE_GAP_S
+from onboard.limits import (
+    CLASSIFY_WINDOW_S,
+    CURVE_ENTER_DEG,
+    CURVE_EXIT_DEG,
+    MAX_FS_HZ,
+    RIDE_GAP_S,
+)
 from onboard.outfiles import print_json
 
 if TYPE_CHECKING:
@@ -172,14 +178,14 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ride-gap-s", type=float, default=RIDE_GAP_S,
                    help="no data for longer than this ends a ride and the next sample "
                         "starts a new one, each with its own log (default: %(default)s s)")
-    p.add_argument("--window-s", type=float, default=4.0,
+    p.add_argument("--window-s", type=float, default=CLASSIFY_WINDOW_S,
                    help="analysis window centred on each second, in s; longer "
                         "resolves lower spatial frequencies, shorter follows class "
                         "changes faster (default: %(default)s)")
-    p.add_argument("--curve-enter-deg", type=float, default=10.0, metavar="DEG",
+    p.add_argument("--curve-enter-deg", type=float, default=CURVE_ENTER_DEG, metavar="DEG",
                    help="lean a curve must reach, deg (default: %(default)s; motoprofile's "
                         "choice, see above)")
-    p.add_argument("--curve-exit-deg", type=float, default=6.0, metavar="DEG",
+    p.add_argument("--curve-exit-deg", type=float, default=CURVE_EXIT_DEG, metavar="DEG",
                    help="lean below which a curve ends, deg, at most --curve-enter-deg "
                         "(default: %(default)s)")
     p.add_argument("--plot", metavar="PNG",
