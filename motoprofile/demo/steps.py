@@ -235,6 +235,7 @@ def equivalent_track(loads_csv: Path, road: Path, output: Path, json_path: Path)
     """``replay equivalent --track LOADS@ROAD --segment-m 15 --p 0.9 -o OUTPUT --json
     --time-limit-s 60``: the damage-equivalent short track written and verified; its
     JSON document written to ``json_path`` and returned."""
+    from onboard.outfiles import atomic_write_bytes
     from replay.equivalent_run import (
         EquivalentOptions,
         check_options,
@@ -250,7 +251,5 @@ def equivalent_track(loads_csv: Path, road: Path, output: Path, json_path: Path)
     check_speeds(opts, rides, files)
     promise = dict.fromkeys(table.loads, 0.9)
     _sel, doc = solve_equivalent(table, promise, opts, rides=rides, roads=roads, files=files)
-    with open(json_path, "w") as fh:
-        json.dump(doc, fh, indent=2, allow_nan=False)
-        fh.write("\n")
+    atomic_write_bytes(json_path, (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
     return doc
